@@ -1,0 +1,25 @@
+#pragma once
+// One frame of simulation state, copied to the host for the HDF5 writer.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace splatsim {
+
+struct ObjectState {
+  std::string name;
+  std::string solver;
+  std::size_t count = 0;
+  std::vector<double> x;  // count * 3, m
+  std::vector<double> v;  // count * 3, m/s
+  std::vector<double> F;  // count * 9, row-major deformation gradient
+};
+
+struct StateFrame {
+  int frame = 0;
+  double time = 0;         // s
+  std::int64_t step = 0;   // substeps taken since the start
+  std::vector<ObjectState> objects;
+};
+
+}  // namespace splatsim

@@ -1,0 +1,120 @@
+#pragma once
+// The validated scene: plain host data, no Kokkos. Produced by load_scene(), read by the
+// Plan and the World. Every value is in SI units (m, s, kg, Pa); see docs/scene-format.md.
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace splatsim {
+
+using Vec3d = std::array<double, 3>;
+
+// Where a value came from, for error messages: "scene.toml:12:3".
+struct SourceLoc {
+  std::string file;
+  int line = 0;
+  int column = 0;
+};
+
+// Bad input: names the file, line and key. The CLI maps it to exit code 2.
+class SceneError : public std::runtime_error {
+ public:
+  SceneError(const SourceLoc& loc, const std::string& key, const std::string& what);
+  const SourceLoc& loc() const { return loc_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  SourceLoc loc_;
+  std::string key_;
+};
+
+struct Aabb {
+  Vec3d lo{0, 0, 0};
+  Vec3d hi{0, 0, 0};
+  bool contains(const Aabb& other) const;
+};
+
+enum class ShapeKind { Box, Sphere, Cylinder };
+
+struct Shape {
+  ShapeKind kind = ShapeKind::Box;
+  Vec3d center{0, 0, 0};       // m
+  Vec3d size{0, 0, 0};         // box edge lengths, m
+  double radius = 0;           // sphere, cylinder; m
+  double height = 0;           // cylinder length along `axis`, m
+  int axis = 2;                // cylinder axis: 0 = x, 1 = y, 2 = z
+  bool contains(const Vec3d& p) const;
+  Aabb bounds() const;
+  double volume() const;       // m^3
+};
+
+struct Material {
+  std::string model = "fixed_corotated";  // constitutive model name
+  double density = 1000;                  // kg/m^3
+  double youngs_modulus = 1e5;            // Pa
+  double poisson_ratio = 0.3;             // -
+  double mu() const { return youngs_modulus / (2 * (1 + poisson_ratio)); }
+  double lambda() const {
+    return youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio));
+  }
+  // P-wave speed sqrt((lambda + 2 mu) / rho), m/s: bounds the explicit time step.
+  double wave_speed() const;
+};
+
+struct ObjectSpec {
+  std::string name;
+  std::string solver = "mpm";
+  Material material;
+  Shape shape;
+  Vec3d velocity{0, 0, 0};        // initial velocity, m/s
+  Vec3d color{0.8, 0.8, 0.8};     // exported Gaussian colour, linear RGB in [0, 1]
+  double opacity = 0.95;          // exported Gaussian opacity in (0, 1)
+  double sample_spacing = 0.5;    // Poisson-disk minimum distance, in units of mpm.cell_size
+  std::uint64_t seed = 1;         // sampler seed (same seed, same particles)
+  SourceLoc loc;                  // where the [[object]] table starts
+};
+
+enum class WallKind { Sticky, Slip, Friction };
+
+struct Domain {
+  Vec3d min{0, 0, 0};             // m
+  Vec3d max{1, 1, 1};             // m
+  WallKind boundary = WallKind::Slip;
+  double friction = 0.0;          // Coulomb coefficient for WallKind::Friction
+};
+
+struct Simulation {
+  double duration = 1.0;          // s
+  double fps = 30;                // frames per simulated second
+  double max_dt = 1e-3;           // substep cap, s
+  double cfl = 0.4;               // safety factor on the CFL and wave-speed limits
+  Vec3d gravity{0, 0, -9.81};     // m/s^2
+};
+
+struct MpmSettings {
+  double cell_size = 0.02;        // grid spacing dx, m
+};
+
+struct OutputSpec {
+  std::string dir;                // empty: out/<scene file stem>
+  bool ply = true;                // 3DGS .ply per frame
+  bool hdf5 = true;               // HDF5 state per frame + XDMF index
+  int every = 1;                  // write every n-th frame
+};
+
+struct Scene {
+  std::string path;               // the scene file, as given
+  Simulation sim;
+  Domain domain;
+  MpmSettings mpm;
+  OutputSpec output;
+  std::vector<ObjectSpec> objects;
+};
+
+// Parses and validates; throws SceneError (file, line, key) on any bad input.
+Scene load_scene(const std::string& path);
+Scene parse_scene(const std::string& toml_text, const std::string& path_for_messages);
+
+}  // namespace splatsim

@@ -1,0 +1,51 @@
+# tests/kernels/*.cpp: written once against SPLATSIM_TEST_EXEC_SPACE, built once per enabled
+#   Kokkos backend (test_<name>_<backend>).
+# tests/host/*.cpp: engine-level tests on the build's execution space (test_<name>).
+find_package(GTest REQUIRED)
+add_library(splatsim_test_main STATIC support/main.cpp)
+target_link_libraries(splatsim_test_main PUBLIC splatsim_core GTest::gtest)
+target_include_directories(splatsim_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(splatsim_test_main PUBLIC
+  SPLATSIM_EXE="$<TARGET_FILE:splatsim>"
+  SPLATSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SPLATSIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+
+set(_test_backends)
+foreach(_b SERIAL OPENMP CUDA HIP)
+  list(FIND Kokkos_DEVICES ${_b} _found)
+  if(NOT _found EQUAL -1)
+    list(APPEND _test_backends ${_b})
+  endif()
+endforeach()
+
+file(GLOB SPLATSIM_KERNEL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.cpp)
+foreach(_src ${SPLATSIM_KERNEL_TESTS})
+  get_filename_component(_name ${_src} NAME_WE)
+  foreach(_b ${_test_backends})
+    string(TOLOWER ${_b} _bl)
+    if(_b STREQUAL "SERIAL")
+      set(_space "Kokkos::Serial")
+    elseif(_b STREQUAL "OPENMP")
+      set(_space "Kokkos::OpenMP")
+    elseif(_b STREQUAL "CUDA")
+      set(_space "Kokkos::Cuda")
+    else()
+      set(_space "Kokkos::HIP")
+    endif()
+    add_executable(${_name}_${_bl} ${_src})
+    target_link_libraries(${_name}_${_bl} PRIVATE splatsim_test_main)
+    target_compile_definitions(${_name}_${_bl} PRIVATE SPLATSIM_TEST_EXEC_SPACE=${_space})
+    add_test(NAME ${_name}_${_bl} COMMAND ${_name}_${_bl})
+    set_tests_properties(${_name}_${_bl} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false")
+  endforeach()
+endforeach()
+
+file(GLOB SPLATSIM_HOST_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
+foreach(_src ${SPLATSIM_HOST_TESTS})
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE splatsim_test_main)
+  add_dependencies(${_name} splatsim)
+  add_test(NAME ${_name} COMMAND ${_name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(${_name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false")
+endforeach()
