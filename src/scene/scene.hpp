@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "common/errors.hpp"
+
 namespace splatsim {
 
 using Vec3d = std::array<double, 3>;
@@ -19,7 +21,7 @@ struct SourceLoc {
 };
 
 // Bad input: names the file, line and key. The CLI maps it to exit code 2.
-class SceneError : public std::runtime_error {
+class SceneError : public InputError {
  public:
   SceneError(const SourceLoc& loc, const std::string& key, const std::string& what);
   const SourceLoc& loc() const { return loc_; }
@@ -66,6 +68,7 @@ struct Material {
 struct ObjectSpec {
   std::string name;
   std::string solver = "mpm";
+  SourceLoc solver_loc;           // where `solver` was given (the Plan reports unknown solvers)
   Material material;
   Shape shape;
   Vec3d velocity{0, 0, 0};        // initial velocity, m/s

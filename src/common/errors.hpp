@@ -1,0 +1,24 @@
+#pragma once
+// The two failure kinds a user sees, each with its exit code (see README: exit codes).
+#include <stdexcept>
+#include <string>
+
+namespace splatsim {
+
+// Bad input: malformed or out-of-range scene, missing or corrupt asset. Exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The simulation produced NaN/Inf or left its bounds. Exit code 3.
+class NumericalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+constexpr int kExitNumerical = 3;
+
+}  // namespace splatsim
