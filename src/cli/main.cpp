@@ -1,1 +1,94 @@
-int main() { return 0; }
+// splatsim command line: run, plan, info. Exit codes: 0 ok, 2 bad input, 3 numerical failure.
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <Kokkos_Core.hpp>
+
+#include "common/errors.hpp"
+#include "io/ply_gaussians.hpp"
+#include "io/ply_info.hpp"
+#include "plan/plan.hpp"
+#include "scene/scene.hpp"
+#include "world/run.hpp"
+
+using namespace splatsim;
+
+namespace {
+int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quiet) {
+  const Scene scene = load_scene(scene_path);
+  RunOptions opt;
+  opt.out_dir = out_dir;
+  opt.progress = quiet ? nullptr : &std::cout;
+  const RunResult r = run_scene(scene, opt);
+  std::cout << "splatsim: wrote " << r.frames_written << " frames (" << r.substeps << " substeps, " << r.particles
+            << " particles, " << r.wall_seconds << " s) to " << std::filesystem::absolute(r.out_dir).string() << "\n"
+            << "  splats: " << r.out_dir << "/ply/frame_*.ply   state: " << r.out_dir << "/state.xdmf (ParaView)   "
+            << "summary: " << r.out_dir << "/summary.json\n";
+  return kExitOk;
+}
+
+int cmd_plan(const std::string& scene_path, bool json) {
+  const Scene scene = load_scene(scene_path);
+  const Plan plan = make_plan(scene, SolverRegistry::builtin());
+  if (json)
+    std::cout << plan_json(scene, plan).dump(2) << "\n";
+  else
+    std::cout << plan_text(scene, plan);
+  return kExitOk;
+}
+
+int cmd_info(const std::string& path, bool json) {
+  if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext != ".ply" && ext != ".PLY") throw InputError(path + ": unsupported file kind '" + ext + "' (supported: .ply)");
+  const PlyInfo info = ply_info(read_gaussian_ply(path));
+  std::cout << (json ? ply_info_json(info) : format_ply_info(info)) << "\n";
+  return kExitOk;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"splatsim: physics for captured 3D Gaussian Splatting scenes"};
+  app.require_subcommand(1);
+  std::string scene_path, out_dir, file;
+  bool quiet = false, json = false;
+
+  CLI::App* run = app.add_subcommand("run", "Simulate a scene and write its frames");
+  run->add_option("scene", scene_path, "Scene file (.toml)")->required();
+  run->add_option("--out", out_dir, "Output directory (default: the scene's output.dir, else out/<scene name>)");
+  run->add_flag("--quiet", quiet, "No progress lines");
+
+  CLI::App* plan = app.add_subcommand("plan", "Print which solvers, couplers and effects a scene needs");
+  plan->add_option("scene", scene_path, "Scene file (.toml)")->required();
+  plan->add_flag("--json", json, "Machine-readable output");
+
+  CLI::App* info = app.add_subcommand("info", "Describe a file (3DGS .ply: count, SH degree, bounds)");
+  info->add_option("file", file, "File to describe")->required();
+  info->add_flag("--json", json, "Machine-readable output");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  // Kokkos is initialised only after the command line is valid; --help needs no device.
+  Kokkos::ScopeGuard kokkos(argc, argv);
+  try {
+    if (*run) return cmd_run(scene_path, out_dir, quiet);
+    if (*plan) return cmd_plan(scene_path, json);
+    if (*info) return cmd_info(file, json);
+  } catch (const InputError& e) {
+    std::cerr << "splatsim: error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const NumericalError& e) {
+    std::cerr << "splatsim: " << e.what() << "\n";
+    return kExitNumerical;
+  } catch (const std::exception& e) {
+    std::cerr << "splatsim: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return kExitOk;
+}

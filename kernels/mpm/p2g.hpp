@@ -1,0 +1,55 @@
+#pragma once
+// MLS-MPM particle-to-grid: mass, APIC momentum and the MLS-fused stress impulse
+//   (mv)_i += N_i [ m v_p + (m C_p - dt V0 (4/dx^2) P F^T) (x_i - x_p) ]
+// scattered race-free through a ScatterView (duplicated per thread on OpenMP, atomic on GPUs).
+#include "kernels/mpm/bspline.hpp"
+#include "kernels/mpm/state.hpp"
+
+namespace splatsim::mpm {
+
+template <class Model, class Exec, class T, class Device, class Scatter>
+void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const Scatter& grid,
+         const GridGeom<T>& g, T dt) {
+  const auto x = p.x;
+  const auto v = p.v;
+  const auto F = p.F;
+  const auto C = p.C;
+  const auto mass = p.mass;
+  const auto vol0 = p.vol0;
+  const auto mu = p.mu;
+  const auto lambda = p.lambda;
+  Kokkos::parallel_for(
+      "splatsim::mpm::p2g", Kokkos::RangePolicy<Exec>(exec, begin, end), KOKKOS_LAMBDA(const int pi) {
+        T gx[3];
+        for (int a = 0; a < 3; ++a) gx[a] = (x(pi, a) - g.origin[a]) * g.inv_dx;
+        // A particle whose stencil would leave the grid (only possible for non-finite state,
+        // which the guards report) scatters nothing rather than writing out of bounds.
+        for (int a = 0; a < 3; ++a)
+          if (!(gx[a] >= T(0.5) && gx[a] < T(g.n[a]) - T(1.5))) return;
+        const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]),
+                           bz = quadratic_bspline(gx[2]);
+        Mat3<T> Fp, Cp;
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) {
+            Fp(a, b) = F(pi, a, b);
+            Cp(a, b) = C(pi, a, b);
+          }
+        const T m = mass(pi);
+        const Mat3<T> tau = Model::kirchhoff(Fp, mu(pi), lambda(pi));
+        const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
+        const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};
+        auto acc = grid.access();
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) {
+              const T w = bx.w[i] * by.w[j] * bz.w[k];
+              const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
+              const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
+              acc(node, 0) += w * m;
+              for (int a = 0; a < 3; ++a)
+                acc(node, a + 1) += w * (mv[a] + affine(a, 0) * d[0] + affine(a, 1) * d[1] + affine(a, 2) * d[2]);
+            }
+      });
+}
+
+}  // namespace splatsim::mpm

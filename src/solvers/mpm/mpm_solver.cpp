@@ -1,0 +1,301 @@
+#include "solvers/mpm/mpm_solver.hpp"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "kernels/mpm/diagnostics.hpp"
+#include "kernels/mpm/fixed_corotated.hpp"
+#include "kernels/mpm/g2p.hpp"
+#include "kernels/mpm/grid_update.hpp"
+#include "kernels/mpm/p2g.hpp"
+#include "kernels/splat/particle_gaussians.hpp"
+#include "sampling/poisson_disk.hpp"
+#include "solvers/registry.hpp"
+
+namespace splatsim {
+
+namespace {
+MpmModel model_from_name(const std::string& name) {
+  if (name == "fixed_corotated") return MpmModel::FixedCorotated;
+  throw InputError("MPM has no material model '" + name + "'");
+}
+
+// Calls f with the constitutive model type for `model`: one template instantiation per
+// model, so the particle loops never branch on the material.
+template <class Fn>
+auto with_model(MpmModel model, Fn&& f) {
+  switch (model) {
+    case MpmModel::FixedCorotated: return f(mpm::FixedCorotated{});
+  }
+  return f(mpm::FixedCorotated{});
+}
+
+int wall_type(WallKind k) {
+  switch (k) {
+    case WallKind::Sticky: return mpm::kWallSticky;
+    case WallKind::Slip: return mpm::kWallSlip;
+    case WallKind::Friction: return mpm::kWallFriction;
+  }
+  return mpm::kWallSlip;
+}
+
+const char* wall_name(WallKind k) {
+  switch (k) {
+    case WallKind::Sticky: return "sticky";
+    case WallKind::Slip: return "slip";
+    case WallKind::Friction: return "friction";
+  }
+  return "slip";
+}
+
+constexpr int kGridPad = 2;  // cells of grid beyond each wall, so every stencil stays on the grid
+}  // namespace
+
+std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>& objects) {
+  std::set<std::string> models;
+  for (int i : objects) models.insert(scene.objects[static_cast<size_t>(i)].material.model);
+  std::vector<std::string> effects;
+  for (const std::string& m : models) effects.push_back("elasticity:" + m);
+  const Vec3d& g = scene.sim.gravity;
+  if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
+  effects.push_back(std::string("walls:") + wall_name(scene.domain.boundary));
+  return effects;
+}
+
+MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
+  const double dx = scene.mpm.cell_size;
+  gravity_ = vec3<Real>(Real(scene.sim.gravity[0]), Real(scene.sim.gravity[1]), Real(scene.sim.gravity[2]));
+  for (int a = 0; a < 3; ++a) {
+    const double span = scene.domain.max[a] - scene.domain.min[a];
+    const int cells = static_cast<int>(std::ceil(span / dx - 1e-9));
+    geom_.n[a] = cells + 2 * kGridPad + 1;
+    geom_.origin[a] = Real(scene.domain.min[a] - kGridPad * dx);
+    geom_.lo[a] = Real(scene.domain.min[a]);
+    geom_.hi[a] = Real(scene.domain.max[a]);
+  }
+  geom_.dx = Real(dx);
+  geom_.inv_dx = Real(1.0 / dx);
+  geom_.wall = wall_type(scene.domain.boundary);
+  geom_.friction = Real(scene.domain.friction);
+
+  // Sample objects grouped by material model, so each model's particles are contiguous.
+  std::vector<int> order(object_ids);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return static_cast<int>(model_from_name(scene.objects[size_t(a)].material.model)) <
+           static_cast<int>(model_from_name(scene.objects[size_t(b)].material.model));
+  });
+  std::vector<std::vector<Vec3d>> points;
+  size_t total = 0;
+  for (int id : order) {
+    const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
+    const Shape shape = o.shape;
+    points.push_back(poisson_disk_sample(shape.bounds(), o.sample_spacing * dx, o.seed,
+                                         [&shape](const Vec3d& p) { return shape.contains(p); }));
+    if (points.back().empty())
+      throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " + std::to_string(dx) +
+                       " m: no particle fits inside it");
+    total += points.back().size();
+  }
+
+  const int n = static_cast<int>(total);
+  particles_.x = decltype(particles_.x)("splatsim::mpm::x", n);
+  particles_.v = decltype(particles_.v)("splatsim::mpm::v", n);
+  particles_.F = decltype(particles_.F)("splatsim::mpm::F", n);
+  particles_.C = decltype(particles_.C)("splatsim::mpm::C", n);
+  particles_.mass = decltype(particles_.mass)("splatsim::mpm::mass", n);
+  particles_.vol0 = decltype(particles_.vol0)("splatsim::mpm::vol0", n);
+  particles_.mu = decltype(particles_.mu)("splatsim::mpm::mu", n);
+  particles_.lambda = decltype(particles_.lambda)("splatsim::mpm::lambda", n);
+  particles_.object = decltype(particles_.object)("splatsim::mpm::object", n);
+  auto hx = Kokkos::create_mirror_view(particles_.x);
+  auto hv = Kokkos::create_mirror_view(particles_.v);
+  auto hF = Kokkos::create_mirror_view(particles_.F);
+  auto hm = Kokkos::create_mirror_view(particles_.mass);
+  auto hV = Kokkos::create_mirror_view(particles_.vol0);
+  auto hmu = Kokkos::create_mirror_view(particles_.mu);
+  auto hla = Kokkos::create_mirror_view(particles_.lambda);
+  auto hobj = Kokkos::create_mirror_view(particles_.object);
+  int p = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const ObjectSpec& o = scene.objects[static_cast<size_t>(order[k])];
+    ObjectRange range;
+    range.name = o.name;
+    range.begin = p;
+    range.model = model_from_name(o.material.model);
+    range.wave_speed = o.material.wave_speed();
+    range.color = o.color;
+    range.opacity = o.opacity;
+    // SPEC 2.2: V0 = V_total / N, m = rho V0, F = I, v from the scene.
+    const double v0 = o.shape.volume() / static_cast<double>(points[k].size());
+    for (const Vec3d& q : points[k]) {
+      for (int a = 0; a < 3; ++a) {
+        hx(p, a) = Real(q[a]);
+        hv(p, a) = Real(o.velocity[a]);
+        for (int b = 0; b < 3; ++b) hF(p, a, b) = Real(a == b ? 1 : 0);
+      }
+      hm(p) = Real(o.material.density * v0);
+      hV(p) = Real(v0);
+      hmu(p) = Real(o.material.mu());
+      hla(p) = Real(o.material.lambda());
+      hobj(p) = static_cast<int>(k);
+      ++p;
+    }
+    range.end = p;
+    objects_.push_back(range);
+  }
+  Kokkos::deep_copy(particles_.x, hx);
+  Kokkos::deep_copy(particles_.v, hv);
+  Kokkos::deep_copy(particles_.F, hF);
+  Kokkos::deep_copy(particles_.mass, hm);
+  Kokkos::deep_copy(particles_.vol0, hV);
+  Kokkos::deep_copy(particles_.mu, hmu);
+  Kokkos::deep_copy(particles_.lambda, hla);
+  Kokkos::deep_copy(particles_.object, hobj);  // C is zero-initialised by its constructor
+
+  grid_ = Grid("splatsim::mpm::grid", static_cast<size_t>(geom_.nodes()));
+  scatter_ = GridScatter(grid_);
+  double max_v2 = 0;  // initial velocities set the first CFL step
+  for (int id : object_ids) {
+    const Vec3d& v = scene.objects[static_cast<size_t>(id)].velocity;
+    max_v2 = std::max(max_v2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  }
+  max_v2_ = Real(max_v2);
+}
+
+std::size_t MpmSolver::device_bytes() const {
+  const size_t n = static_cast<size_t>(particles_.size());
+  const size_t per_particle = (3 + 3 + 9 + 9 + 4) * sizeof(Real) + sizeof(int);
+  const size_t copies = static_cast<size_t>(ExecSpace().concurrency()) > 1 &&
+                                !std::is_same<GridScatter::internal_view_type, Grid>::value
+                            ? static_cast<size_t>(ExecSpace().concurrency())
+                            : 0;
+  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies);
+}
+
+double MpmSolver::stable_dt(double cfl) const {
+  const double dx = geom_.dx;
+  double dt = 1e30;
+  for (const ObjectRange& o : objects_) dt = std::min(dt, cfl * dx / o.wave_speed);
+  const double vmax = std::sqrt(static_cast<double>(max_v2_));
+  if (vmax > 0 && std::isfinite(vmax)) dt = std::min(dt, cfl * dx / vmax);
+  return dt;
+}
+
+void MpmSolver::advance_pre_coupling(double dt_in) {
+  const Real dt = Real(dt_in);
+  const ExecSpace exec;
+  scatter_.reset();
+  for (const ObjectRange& o : objects_)
+    with_model(o.model, [&](auto model) {
+      mpm::p2g<decltype(model)>(exec, o.begin, o.end, particles_, scatter_, geom_, dt);
+      return 0;
+    });
+  ksv::contribute(grid_, scatter_);
+  mpm::grid_update(exec, grid_, geom_, dt, gravity_);
+}
+
+void MpmSolver::advance_post_coupling(double dt_in) {
+  const Real dt = Real(dt_in);
+  const ExecSpace exec;
+  Real max_v2 = 0;
+  for (const ObjectRange& o : objects_)
+    max_v2 = std::max(max_v2, with_model(o.model, [&](auto model) {
+                        return mpm::g2p<decltype(model)>(exec, o.begin, o.end, particles_, grid_, geom_, dt);
+                      }));
+  max_v2_ = max_v2;
+}
+
+void MpmSolver::check(double t, double dt) const {
+  if (max_v2_ < mpm::non_finite_flag<Real>()) return;
+  const ExecSpace exec;
+  for (const ObjectRange& o : objects_) {
+    const int bad = mpm::first_nonfinite(exec, o.begin, o.end, particles_);
+    if (bad < 0) continue;
+    std::ostringstream os;
+    os << "numerical failure: object '" << o.name << "' (mpm), particle " << (bad - o.begin)
+       << ", has a non-finite position, velocity or deformation gradient at t = " << t
+       << " s (last substep dt = " << dt << " s). Try a smaller simulation.max_dt or cfl.";
+    throw NumericalError(os.str());
+  }
+  // Finite but off the grid would already be clamped; reaching here means the flag came from
+  // a particle whose stencil left the grid, which only non-finite input can produce.
+  throw NumericalError("numerical failure in mpm at t = " + std::to_string(t) + " s: a particle left the grid");
+}
+
+void MpmSolver::append_state(StateFrame& frame) const {
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.v);
+  auto hF = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.F);
+  for (const ObjectRange& o : objects_) {
+    ObjectState s;
+    s.name = o.name;
+    s.solver = "mpm";
+    s.count = static_cast<size_t>(o.end - o.begin);
+    s.x.reserve(s.count * 3);
+    s.v.reserve(s.count * 3);
+    s.F.reserve(s.count * 9);
+    for (int p = o.begin; p < o.end; ++p)
+      for (int a = 0; a < 3; ++a) {
+        s.x.push_back(hx(p, a));
+        s.v.push_back(hv(p, a));
+        for (int b = 0; b < 3; ++b) s.F.push_back(hF(p, a, b));
+      }
+    frame.objects.push_back(std::move(s));
+  }
+}
+
+void MpmSolver::append_gaussians(GaussianCloud& cloud) const {
+  const int n = particles_.size();
+  Kokkos::View<float* [3], Device> log_scale("splatsim::mpm::export_scale", n);
+  Kokkos::View<float* [4], Device> rot("splatsim::mpm::export_rot", n);
+  splat::particle_gaussians(ExecSpace(), particles_.F, particles_.vol0, log_scale, rot);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
+  const size_t first = cloud.count;
+  cloud.resize(first + static_cast<size_t>(n));
+  const int rest = cloud.rest_per_gaussian();
+  for (const ObjectRange& o : objects_) {
+    const float logit = static_cast<float>(std::log(o.opacity / (1 - o.opacity)));
+    for (int p = o.begin; p < o.end; ++p) {
+      const size_t g = first + static_cast<size_t>(p);
+      for (int a = 0; a < 3; ++a) {
+        cloud.xyz[g * 3 + a] = static_cast<float>(hx(p, a));
+        if (cloud.has_normals) cloud.normal[g * 3 + a] = 0.f;
+        cloud.f_dc[g * 3 + a] = static_cast<float>((o.color[a] - 0.5) / kShC0);
+        cloud.scale[g * 3 + a] = hs(p, a);
+      }
+      for (int c = 0; c < rest; ++c) cloud.f_rest[g * static_cast<size_t>(rest) + c] = 0.f;
+      for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(p, c);
+      cloud.opacity[g] = logit;
+    }
+  }
+}
+
+EnergyBudget MpmSolver::energy() const {
+  const ExecSpace exec;
+  double m[8];
+  mpm::particle_moments(exec, particles_, m);
+  EnergyBudget e;
+  e.kinetic = m[4];
+  e.potential = -(gravity_[0] * m[5] + gravity_[1] * m[6] + gravity_[2] * m[7]);
+  for (const ObjectRange& o : objects_)
+    e.elastic += with_model(o.model, [&](auto model) {
+      return mpm::elastic_energy<decltype(model)>(exec, o.begin, o.end, particles_);
+    });
+  return e;
+}
+
+void register_mpm_solver(SolverRegistry& registry) {
+  SolverInfo info;
+  info.name = "mpm";
+  info.description = "MLS-MPM with APIC transfers (elastic solids)";
+  info.effects = mpm_effects;
+  info.create = [](const Scene& scene, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
+    return std::make_unique<MpmSolver>(scene, objects);
+  };
+  registry.add(std::move(info));
+}
+
+}  // namespace splatsim

@@ -1,0 +1,62 @@
+#pragma once
+// MLS-MPM driver (SPEC 5.2): owns the particle and grid Views and calls the kernels of one
+// substep in order. All MPM objects of a scene share one background grid.
+#include <vector>
+
+#include "backends/exec_space.hpp"
+#include "kernels/mpm/state.hpp"
+#include "scene/scene.hpp"
+#include "solvers/solver.hpp"
+
+namespace splatsim {
+
+enum class MpmModel { FixedCorotated };
+
+class MpmSolver final : public Solver {
+ public:
+  using Particles = mpm::Particles<Real, Device>;
+  using Grid = mpm::GridNodes<Real, Device>;
+  using GridScatter = ksv::ScatterView<Real* [4], Kokkos::LayoutRight, Device, ksv::ScatterSum>;
+
+  struct ObjectRange {
+    std::string name;
+    int begin = 0, end = 0;  // particle index range
+    MpmModel model = MpmModel::FixedCorotated;
+    double wave_speed = 0;   // m/s
+    Vec3d color{0.8, 0.8, 0.8};
+    double opacity = 0.95;
+  };
+
+  // Samples every object into particles (Poisson-disk), allocates the grid.
+  MpmSolver(const Scene& scene, const std::vector<int>& objects);
+
+  std::string name() const override { return "mpm"; }
+  std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
+  std::size_t device_bytes() const override;
+  double stable_dt(double cfl) const override;
+  void advance_pre_coupling(double dt) override;   // P2G, grid velocity, gravity, walls
+  void advance_post_coupling(double dt) override;  // G2P, deformation update, clamp
+  void check(double t, double dt) const override;
+  void append_state(StateFrame& frame) const override;
+  void append_gaussians(GaussianCloud& cloud) const override;
+  EnergyBudget energy() const override;
+
+  const Particles& particles() const { return particles_; }
+  Particles& particles() { return particles_; }
+  const Grid& grid() const { return grid_; }
+  const mpm::GridGeom<Real>& geometry() const { return geom_; }
+  const std::vector<ObjectRange>& objects() const { return objects_; }
+
+ private:
+  Vec3<Real> gravity_;
+  mpm::GridGeom<Real> geom_;
+  Particles particles_;
+  Grid grid_;
+  GridScatter scatter_;
+  std::vector<ObjectRange> objects_;
+  Real max_v2_ = 0;  // from the last G2P; >= non_finite_flag when a particle went bad
+};
+
+std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>& objects);
+
+}  // namespace splatsim

@@ -1,0 +1,121 @@
+#include "world/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "backends/exec_space.hpp"
+#include "io/atomic_file.hpp"
+#include "io/hdf5_state_writer.hpp"
+#include "io/ply_gaussians.hpp"
+#include "plan/plan.hpp"
+#include "world/world.hpp"
+
+namespace fs = std::filesystem;
+
+namespace splatsim {
+
+std::string default_out_dir(const Scene& scene) {
+  if (!scene.output.dir.empty()) return scene.output.dir;
+  return (fs::path("out") / fs::path(scene.path).stem()).string();
+}
+
+namespace {
+std::string frame_name(int frame, const char* ext) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%05d%s", frame, ext);
+  return buf;
+}
+
+nlohmann::json summary_json(const Scene& scene, const Plan& plan, const World& world, const RunResult& r,
+                            const std::string& status, const std::string& error) {
+  nlohmann::json j;
+  j["scene"] = scene.path;
+  j["status"] = status;
+  if (!error.empty()) j["error"] = error;
+  j["backend"] = exec_space_name();
+  j["precision"] = sizeof(Real) == 8 ? "double" : "float";
+  j["plan"] = plan_json(scene, plan);
+  j["solvers"] = nlohmann::json::array();
+  for (const auto& s : world.solvers())
+    j["solvers"].push_back({{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}});
+  j["couplers"] = nlohmann::json::array();
+  for (const CouplerPlan& c : plan.couplers) j["couplers"].push_back(c.first + "-" + c.second + ":" + c.mechanism);
+  j["particles"] = r.particles;
+  j["frames_written"] = r.frames_written;
+  j["substeps"] = r.substeps;
+  j["simulated_seconds"] = world.time();
+  j["wall_seconds"] = r.wall_seconds;
+  j["particle_steps_per_second"] =
+      r.wall_seconds > 0 ? static_cast<double>(r.particles) * static_cast<double>(r.substeps) / r.wall_seconds : 0.0;
+  return j;
+}
+}  // namespace
+
+RunResult run_scene(const Scene& scene, const RunOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Plan plan = make_plan(scene, SolverRegistry::builtin());
+  World world(scene, plan);  // bad input (e.g. an object too small to sample) throws before any output
+
+  RunResult r;
+  r.out_dir = options.out_dir.empty() ? default_out_dir(scene) : options.out_dir;
+  r.particles = world.particle_count();
+  const fs::path out(r.out_dir);
+  fs::create_directories(out);
+  if (scene.output.ply) fs::create_directories(out / "ply");
+  std::unique_ptr<Hdf5StateWriter> h5;
+  if (scene.output.hdf5) h5 = std::make_unique<Hdf5StateWriter>(r.out_dir);
+
+  const int frames = static_cast<int>(std::llround(scene.sim.duration * scene.sim.fps));
+  auto write_frame = [&](int frame) {
+    if (frame % scene.output.every != 0 && frame != frames) return;
+    if (scene.output.ply) write_gaussian_ply((out / "ply" / frame_name(frame, ".ply")).string(), world.gaussians());
+    if (h5) h5->write(world.state(frame));
+    ++r.frames_written;
+  };
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+
+  if (options.progress)
+    *options.progress << "splatsim: " << scene.path << ": " << r.particles << " particles, " << frames
+                      << " frames, backend " << exec_space_name() << "\n";
+  const auto loop_start = std::chrono::steady_clock::now();
+  try {
+    write_frame(0);
+    for (int f = 1; f <= frames; ++f) {
+      const long long steps_before = world.steps();
+      const auto frame_start = std::chrono::steady_clock::now();
+      world.advance_to(static_cast<double>(f) / scene.sim.fps);
+      write_frame(f);
+      r.substeps = world.steps();
+      if (options.progress) {
+        const double frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_start).count();
+        const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+        const double eta = loop_s / f * (frames - f);
+        std::ostringstream line;
+        line << "frame " << f << "/" << frames << "  t = " << std::fixed << std::setprecision(3) << world.time()
+             << " s  substeps " << (world.steps() - steps_before) << " ("
+             << std::setprecision(0) << (world.steps() - steps_before) / std::max(frame_s, 1e-9) << "/s)  dt = "
+             << std::scientific << std::setprecision(2) << world.last_dt() << " s  ETA " << std::fixed
+             << std::setprecision(1) << eta << " s\n";
+        *options.progress << line.str() << std::flush;
+      }
+    }
+  } catch (const NumericalError& e) {
+    r.substeps = world.steps();
+    r.wall_seconds = elapsed();
+    write_file_atomic((out / "summary.json").string(),
+                      summary_json(scene, plan, world, r, "numerical_failure", e.what()).dump(2) + "\n");
+    throw;
+  }
+  r.substeps = world.steps();
+  r.wall_seconds = elapsed();
+  write_file_atomic((out / "summary.json").string(), summary_json(scene, plan, world, r, "ok", "").dump(2) + "\n");
+  return r;
+}
+
+}  // namespace splatsim

@@ -1,0 +1,80 @@
+#include "world/world.hpp"
+
+#include <algorithm>
+
+namespace splatsim {
+
+World::World(const Scene& scene, const Plan& plan, const SolverRegistry& registry) : sim_(scene.sim) {
+  for (const SolverPlan& s : plan.solvers) solvers_.push_back(registry.find(s.solver)->create(scene, s.objects));
+}
+
+Solver* World::find(const std::string& name) const {
+  for (const auto& s : solvers_)
+    if (s->name() == name) return s.get();
+  return nullptr;
+}
+
+std::size_t World::particle_count() const {
+  std::size_t n = 0;
+  for (const auto& s : solvers_) n += s->particle_count();
+  return n;
+}
+
+double World::next_dt() const {
+  double dt = sim_.max_dt;
+  for (const auto& s : solvers_) dt = std::min(dt, s->stable_dt(sim_.cfl));
+  return dt;
+}
+
+double World::substep(double dt_limit) {
+  const double dt = std::min(next_dt(), dt_limit);
+  for (const auto& s : solvers_) s->advance_pre_coupling(dt);
+  // Couplers act here, between the stages (none are needed by a single-solver scene).
+  for (const auto& s : solvers_) s->advance_post_coupling(dt);
+  time_ += dt;
+  last_dt_ = dt;
+  ++steps_;
+  for (const auto& s : solvers_) s->check(time_, dt);
+  return dt;
+}
+
+void World::advance_to(double t_end) {
+  // Land exactly on t_end: never overshoot, and do not leave a sliver smaller than 1e-9 of a frame.
+  while (t_end - time_ > 1e-12 * std::max(1.0, t_end)) {
+    double limit = t_end - time_;
+    const double dt = next_dt();
+    if (dt < limit && limit < 2 * dt) limit = 0.5 * limit;  // two even steps instead of a sliver
+    substep(limit);
+  }
+  time_ = t_end;
+}
+
+StateFrame World::state(int frame) const {
+  StateFrame f;
+  f.frame = frame;
+  f.time = time_;
+  f.step = steps_;
+  for (const auto& s : solvers_) s->append_state(f);
+  return f;
+}
+
+GaussianCloud World::gaussians() const {
+  GaussianCloud c;
+  c.sh_degree = 3;
+  c.has_normals = true;
+  for (const auto& s : solvers_) s->append_gaussians(c);
+  return c;
+}
+
+EnergyBudget World::energy() const {
+  EnergyBudget e;
+  for (const auto& s : solvers_) {
+    const EnergyBudget es = s->energy();
+    e.kinetic += es.kinetic;
+    e.potential += es.potential;
+    e.elastic += es.elastic;
+  }
+  return e;
+}
+
+}  // namespace splatsim

@@ -1,0 +1,42 @@
+#pragma once
+// The World owns the solvers the Plan names (and only those) and steps them: substeps with
+// dt = min(user cap, every solver's stability limit, time left in the frame), guards after each.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "plan/plan.hpp"
+#include "solvers/registry.hpp"
+
+namespace splatsim {
+
+class World {
+ public:
+  World(const Scene& scene, const Plan& plan, const SolverRegistry& registry = SolverRegistry::builtin());
+
+  // Substeps until time() == t_end; throws NumericalError on a non-finite state.
+  void advance_to(double t_end);
+  // One substep of at most dt_limit; returns the dt taken.
+  double substep(double dt_limit);
+  double next_dt() const;  // min(max_dt, stability limits)
+
+  double time() const { return time_; }
+  std::int64_t steps() const { return steps_; }
+  double last_dt() const { return last_dt_; }
+  std::size_t particle_count() const;
+  const std::vector<std::unique_ptr<Solver>>& solvers() const { return solvers_; }
+  Solver* find(const std::string& name) const;
+
+  StateFrame state(int frame) const;
+  GaussianCloud gaussians() const;
+  EnergyBudget energy() const;
+
+ private:
+  Simulation sim_;
+  std::vector<std::unique_ptr<Solver>> solvers_;
+  double time_ = 0;
+  double last_dt_ = 0;
+  std::int64_t steps_ = 0;
+};
+
+}  // namespace splatsim
