@@ -43,7 +43,8 @@ void World::advance_to(double t_end) {
   while (t_end - time_ > 1e-12 * std::max(1.0, t_end)) {
     double limit = t_end - time_;
     const double dt = next_dt();
-    if (dt < limit && limit < 2 * dt) limit = 0.5 * limit;  // two even steps instead of a sliver
+    // Round-off slivers join the last step; a remainder between 1 and 2 steps becomes two even ones.
+    if (limit > dt * (1 + 1e-6) && limit < 2 * dt) limit = 0.5 * limit;
     substep(limit);
   }
   time_ = t_end;

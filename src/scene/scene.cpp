@@ -1,0 +1,471 @@
+// Scene file parsing and validation (format: docs/scene-format.md).
+#include "scene/scene.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace splatsim {
+
+namespace {
+
+// The constitutive models a [object.material] may name. Add new models here only.
+constexpr const char* kMaterialModels[] = {"fixed_corotated"};
+
+std::string format_error(const SourceLoc& loc, const std::string& key, const std::string& what) {
+  std::string s = loc.file + ":" + std::to_string(loc.line) + ":" + std::to_string(loc.column) + ": ";
+  if (!key.empty()) s += key + ": ";
+  return s + what;
+}
+
+// Shortest decimal form that reads back as the same double: 0.5, 1500, -9.81, 2.5e-07.
+std::string fmt(double v) {
+  char buf[32];
+  if (std::isfinite(v) && v == std::trunc(v) && std::abs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v || std::isnan(v)) break;
+  }
+  return buf;
+}
+
+template <class Names>
+std::string join(const Names& names) {
+  std::string s;
+  for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+const char* type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::array: return "array";
+    case toml::node_type::table: return "table";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    default: return "nothing";
+  }
+}
+
+// One TOML table plus its key path ("object[0].material") for messages.
+class Table {
+ public:
+  Table(const toml::table& t, std::string path, const std::string& file)
+      : t_(t), path_(std::move(path)), file_(file) {}
+
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  SourceLoc loc() const { return at(t_.source()); }
+  SourceLoc loc(const char* k) const {
+    const toml::node* n = t_.get(k);
+    return n ? at(n->source()) : loc();
+  }
+  SourceLoc at(const toml::source_region& r) const {
+    return {file_, static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
+  }
+  bool has(const char* k) const { return t_.contains(k); }
+  const toml::table& raw() const { return t_; }
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void fail(const char* k, const std::string& what) const {
+    throw SceneError(loc(k), key(k), what);
+  }
+  void check(bool ok, const char* k, const std::string& what) const {
+    if (!ok) fail(k, what);
+  }
+
+  // Every key in the table must be one of `allowed`.
+  void allow_only(std::initializer_list<const char*> allowed) const {
+    for (auto&& [k, v] : t_) {
+      const bool known = std::any_of(allowed.begin(), allowed.end(),
+                                     [&](const char* a) { return k.str() == a; });
+      if (!known)
+        throw SceneError(at(k.source()), key(std::string(k.str())),
+                         "unknown key (allowed: " + join(allowed) + ")");
+    }
+  }
+
+  const toml::node& required(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) throw SceneError(loc(), key(k), "missing required key");
+    return *n;
+  }
+
+  std::optional<double> number(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(k, std::string("expected a number, got ") + type_name(*n));
+    const double v = n->value<double>().value();
+    check(std::isfinite(v), k, "must be finite, got " + fmt(v));
+    return v;
+  }
+  double number(const char* k, double def) const { return number(k).value_or(def); }
+  double required_number(const char* k) const {
+    required(k);
+    return *number(k);
+  }
+
+  std::optional<std::int64_t> integer(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(k, std::string("expected an integer, got ") + type_name(*n));
+    return n->as_integer()->get();
+  }
+
+  std::optional<std::string> string(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(k, std::string("expected a string, got ") + type_name(*n));
+    return n->as_string()->get();
+  }
+  std::string required_string(const char* k) const {
+    required(k);
+    return *string(k);
+  }
+
+  std::optional<bool> boolean(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(k, std::string("expected a boolean, got ") + type_name(*n));
+    return n->as_boolean()->get();
+  }
+
+  // An array of exactly 3 finite numbers.
+  std::optional<Vec3d> vec3(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a) fail(k, std::string("expected an array of 3 numbers, got ") + type_name(*n));
+    check(a->size() == 3, k,
+          "expected an array of 3 numbers, got " + std::to_string(a->size()) + " element(s)");
+    Vec3d out{};
+    for (int i = 0; i < 3; ++i) {
+      const toml::node& e = *a->get(i);
+      const std::string idx = "element " + std::to_string(i);
+      if (!e.is_number())
+        throw SceneError(at(e.source()), key(k),
+                         "expected an array of 3 numbers, " + idx + " is a " + type_name(e));
+      out[i] = e.value<double>().value();
+      if (!std::isfinite(out[i]))
+        throw SceneError(at(e.source()), key(k), idx + " must be finite, got " + fmt(out[i]));
+    }
+    return out;
+  }
+  Vec3d required_vec3(const char* k) const {
+    required(k);
+    return *vec3(k);
+  }
+
+  // A sub-table; `std::nullopt` when absent.
+  std::optional<Table> table(const char* k) const {
+    const toml::node* n = t_.get(k);
+    if (!n) return std::nullopt;
+    if (!n->is_table()) fail(k, std::string("expected a table, got ") + type_name(*n));
+    return Table(*n->as_table(), key(k), file_);
+  }
+
+  // One of `choices` (index returned).
+  std::optional<int> choice(const char* k, std::initializer_list<const char*> choices) const {
+    const auto s = string(k);
+    if (!s) return std::nullopt;
+    int i = 0;
+    for (const char* c : choices) {
+      if (*s == c) return i;
+      ++i;
+    }
+    fail(k, "must be one of " + join(choices) + ", got \"" + *s + "\"");
+  }
+
+ private:
+  const toml::table& t_;
+  std::string path_;
+  const std::string& file_;
+};
+
+// Range checks: each returns the value, or throws naming the key and the range.
+double positive(const Table& t, const char* k, double v) {
+  t.check(v > 0, k, "must be > 0, got " + fmt(v));
+  return v;
+}
+double in_closed(const Table& t, const char* k, double v, double lo, double hi) {
+  t.check(v >= lo && v <= hi, k, "must be in [" + fmt(lo) + ", " + fmt(hi) + "], got " + fmt(v));
+  return v;
+}
+
+void parse_simulation(const Table& t, Simulation& s) {
+  t.allow_only({"duration", "fps", "max_dt", "cfl", "gravity"});
+  s.duration = positive(t, "duration", t.number("duration", s.duration));
+  s.fps = positive(t, "fps", t.number("fps", s.fps));
+  s.max_dt = positive(t, "max_dt", t.number("max_dt", s.max_dt));
+  s.cfl = t.number("cfl", s.cfl);
+  t.check(s.cfl > 0 && s.cfl <= 1, "cfl", "must be in (0, 1], got " + fmt(s.cfl));
+  s.gravity = t.vec3("gravity").value_or(s.gravity);
+}
+
+void parse_domain(const Table& t, Domain& d) {
+  t.allow_only({"min", "max", "boundary", "friction"});
+  d.min = t.vec3("min").value_or(d.min);
+  d.max = t.vec3("max").value_or(d.max);
+  for (int a = 0; a < 3; ++a)
+    t.check(d.max[a] > d.min[a], "max",
+            std::string("must exceed domain.min on every axis, got ") + "xyz"[a] + " max " +
+                fmt(d.max[a]) + " <= min " + fmt(d.min[a]));
+  if (auto b = t.choice("boundary", {"sticky", "slip", "friction"})) d.boundary = WallKind(*b);
+  if (t.has("friction")) {
+    t.check(d.boundary == WallKind::Friction, "friction",
+            "only allowed when domain.boundary = \"friction\"");
+    d.friction = *t.number("friction");
+    t.check(d.friction >= 0, "friction", "must be >= 0, got " + fmt(d.friction));
+  }
+}
+
+void parse_output(const Table& t, OutputSpec& o) {
+  t.allow_only({"dir", "ply", "hdf5", "every"});
+  o.dir = t.string("dir").value_or(o.dir);
+  o.ply = t.boolean("ply").value_or(o.ply);
+  o.hdf5 = t.boolean("hdf5").value_or(o.hdf5);
+  const std::int64_t every = t.integer("every").value_or(o.every);
+  t.check(every >= 1 && every <= std::numeric_limits<int>::max(), "every",
+          "must be an integer >= 1, got " + std::to_string(every));
+  o.every = static_cast<int>(every);
+}
+
+void parse_material(const Table& t, Material& m) {
+  t.allow_only({"model", "density", "youngs_modulus", "poisson_ratio"});
+  if (auto model = t.string("model")) {
+    const bool known = std::any_of(std::begin(kMaterialModels), std::end(kMaterialModels),
+                                   [&](const char* k) { return *model == k; });
+    t.check(known, "model", "must be one of " + join(kMaterialModels) + ", got \"" + *model + "\"");
+    m.model = *model;
+  }
+  m.density = positive(t, "density", t.required_number("density"));
+  m.youngs_modulus = positive(t, "youngs_modulus", t.required_number("youngs_modulus"));
+  m.poisson_ratio = t.required_number("poisson_ratio");
+  t.check(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, "poisson_ratio",
+          "must be in (-1, 0.5), got " + fmt(m.poisson_ratio));
+}
+
+bool valid_name(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
+  });
+}
+
+void parse_shape(const Table& t, Shape& s) {
+  t.required("shape");
+  s.kind = ShapeKind(*t.choice("shape", {"box", "sphere", "cylinder"}));
+  const char* shape_name[] = {"box", "sphere", "cylinder"};
+  const char* name = shape_name[int(s.kind)];
+  // Which of the shape keys this shape takes.
+  const std::vector<std::vector<const char*>> takes = {
+      {"size"}, {"radius"}, {"radius", "height", "axis"}};
+  const auto& mine = takes[int(s.kind)];
+  for (const char* k : {"size", "radius", "height", "axis"}) {
+    const bool belongs = std::any_of(mine.begin(), mine.end(),
+                                     [&](const char* m) { return std::string_view(k) == m; });
+    if (t.has(k) && !belongs)
+      t.fail(k, std::string("not allowed for shape \"") + name + "\" (" + name + " takes: " +
+                    join(mine) + ")");
+  }
+  s.center = t.required_vec3("center");
+  switch (s.kind) {
+    case ShapeKind::Box:
+      s.size = t.required_vec3("size");
+      for (double e : s.size)
+        t.check(e > 0, "size", "every edge must be > 0, got " + fmt(e));
+      break;
+    case ShapeKind::Cylinder:
+      s.height = positive(t, "height", t.required_number("height"));
+      s.axis = t.choice("axis", {"x", "y", "z"}).value_or(2);
+      [[fallthrough]];
+    case ShapeKind::Sphere:
+      s.radius = positive(t, "radius", t.required_number("radius"));
+      break;
+  }
+}
+
+ObjectSpec parse_object(const Table& t) {
+  t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis",
+                "velocity", "color", "opacity", "sample_spacing", "seed", "material"});
+  ObjectSpec o;
+  o.loc = t.loc();
+  o.name = t.required_string("name");
+  t.check(valid_name(o.name), "name",
+          "must match [A-Za-z0-9_.-]+, got \"" + o.name + "\"");
+  o.solver = t.string("solver").value_or(o.solver);
+  o.solver_loc = t.loc("solver");
+  parse_shape(t, o.shape);
+  o.velocity = t.vec3("velocity").value_or(o.velocity);
+  o.color = t.vec3("color").value_or(o.color);
+  for (double c : o.color)
+    t.check(c >= 0 && c <= 1, "color", "every component must be in [0, 1], got " + fmt(c));
+  o.opacity = t.number("opacity", o.opacity);
+  t.check(o.opacity > 0 && o.opacity < 1, "opacity", "must be in (0, 1), got " + fmt(o.opacity));
+  o.sample_spacing = in_closed(t, "sample_spacing", t.number("sample_spacing", o.sample_spacing),
+                               0.25, 2);
+  const std::int64_t seed = t.integer("seed").value_or(std::int64_t(o.seed));
+  t.check(seed >= 0, "seed", "must be an integer >= 0, got " + std::to_string(seed));
+  o.seed = static_cast<std::uint64_t>(seed);
+  t.required("material");
+  parse_material(*t.table("material"), o.material);
+  return o;
+}
+
+// The grid must have 4..1024 cells along each axis.
+void check_cell_count(const Scene& s, const SourceLoc& where) {
+  for (int a = 0; a < 3; ++a) {
+    const double n = (s.domain.max[a] - s.domain.min[a]) / s.mpm.cell_size;
+    if (n < 4 * (1 - 1e-9) || n > 1024 * (1 + 1e-9))
+      throw SceneError(where, "mpm.cell_size",
+                       std::string("the domain spans ") + fmt(n) + " cells along " + "xyz"[a] +
+                           " (must be 4 to 1024 cells per axis)");
+  }
+}
+
+// Which side of the domain the object's bounds stick out of, or "" if inside.
+std::string sticks_out(const Aabb& dom, const Aabb& b) {
+  for (int a = 0; a < 3; ++a) {
+    const std::string ax(1, "xyz"[a]);
+    if (b.lo[a] < dom.lo[a])
+      return "-" + ax + " side (shape " + ax + " min " + fmt(b.lo[a]) + " < domain.min " +
+             fmt(dom.lo[a]) + ")";
+    if (b.hi[a] > dom.hi[a])
+      return "+" + ax + " side (shape " + ax + " max " + fmt(b.hi[a]) + " > domain.max " +
+             fmt(dom.hi[a]) + ")";
+  }
+  return "";
+}
+
+}  // namespace
+
+SceneError::SceneError(const SourceLoc& loc, const std::string& key, const std::string& what)
+    : InputError(format_error(loc, key, what)), loc_(loc), key_(key) {}
+
+bool Aabb::contains(const Aabb& o) const {
+  for (int a = 0; a < 3; ++a)
+    if (o.lo[a] < lo[a] || o.hi[a] > hi[a]) return false;
+  return true;
+}
+
+bool Shape::contains(const Vec3d& p) const {
+  const Vec3d d{p[0] - center[0], p[1] - center[1], p[2] - center[2]};
+  switch (kind) {
+    case ShapeKind::Box:
+      for (int a = 0; a < 3; ++a)
+        if (std::abs(d[a]) > 0.5 * size[a]) return false;
+      return true;
+    case ShapeKind::Sphere:
+      return d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= radius * radius;
+    case ShapeKind::Cylinder: {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      return std::abs(d[axis]) <= 0.5 * height && d[u] * d[u] + d[v] * d[v] <= radius * radius;
+    }
+  }
+  return false;
+}
+
+Aabb Shape::bounds() const {
+  Vec3d half{radius, radius, radius};
+  if (kind == ShapeKind::Box) half = {0.5 * size[0], 0.5 * size[1], 0.5 * size[2]};
+  if (kind == ShapeKind::Cylinder) half[axis] = 0.5 * height;
+  Aabb b;
+  for (int a = 0; a < 3; ++a) {
+    b.lo[a] = center[a] - half[a];
+    b.hi[a] = center[a] + half[a];
+  }
+  return b;
+}
+
+double Shape::volume() const {
+  constexpr double kPi = 3.14159265358979323846;
+  switch (kind) {
+    case ShapeKind::Box: return size[0] * size[1] * size[2];
+    case ShapeKind::Sphere: return 4.0 / 3.0 * kPi * radius * radius * radius;
+    case ShapeKind::Cylinder: return kPi * radius * radius * height;
+  }
+  return 0;
+}
+
+double Material::wave_speed() const { return std::sqrt((lambda() + 2 * mu()) / density); }
+
+Scene parse_scene(const std::string& toml_text, const std::string& path) {
+  toml::table doc;
+  try {
+    doc = toml::parse(std::string_view(toml_text), std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw SceneError({path, int(b.line), int(b.column)}, "",
+                     "invalid TOML: " + std::string(e.description()));
+  }
+
+  Scene s;
+  s.path = path;
+  const Table root(doc, "", path);
+  root.allow_only({"simulation", "domain", "mpm", "output", "object"});
+  if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
+  if (auto t = root.table("domain")) parse_domain(*t, s.domain);
+  const auto mpm = root.table("mpm");
+  if (mpm) {
+    mpm->allow_only({"cell_size"});
+    s.mpm.cell_size = positive(*mpm, "cell_size", mpm->number("cell_size", s.mpm.cell_size));
+  }
+  // Blame an explicit cell_size, else the domain extent that made the grid too big/small.
+  SourceLoc grid_loc{path, 1, 1};
+  if (mpm) grid_loc = mpm->loc("cell_size");
+  else if (auto d = root.table("domain")) grid_loc = d->loc("max");
+  check_cell_count(s, grid_loc);
+  if (auto t = root.table("output")) parse_output(*t, s.output);
+
+  const toml::node* objs = doc.get("object");
+  if (objs && !objs->is_array_of_tables() &&
+      !(objs->is_array() && objs->as_array()->empty()))
+    root.fail("object", std::string("expected an array of tables ([[object]]), got ") +
+                            type_name(*objs));
+  if (!objs || objs->as_array()->empty())
+    throw SceneError(root.loc(), "object", "scene has no [[object]]");
+
+  const Aabb domain{s.domain.min, s.domain.max};
+  std::map<std::string, int> first_line;
+  const toml::array& arr = *objs->as_array();
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const Table t(*arr.get(i)->as_table(), "object[" + std::to_string(i) + "]", path);
+    ObjectSpec o = parse_object(t);
+    const auto [it, fresh] = first_line.emplace(o.name, o.loc.line);
+    t.check(fresh, "name", "duplicate object name \"" + o.name + "\" (first used by the object at line " +
+                               std::to_string(it->second) + ")");
+    const std::string side = sticks_out(domain, o.shape.bounds());
+    t.check(side.empty(), "center", "object is not inside the domain: it sticks out on the " + side);
+    s.objects.push_back(std::move(o));
+  }
+  return s;
+}
+
+Scene load_scene(const std::string& path) {
+  std::error_code ec;
+  std::ifstream in;
+  if (std::filesystem::is_regular_file(path, ec)) in.open(path, std::ios::binary);
+  if (!in.is_open()) throw SceneError({path, 0, 0}, "", "cannot open scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw SceneError({path, 0, 0}, "", "cannot open scene file");
+  return parse_scene(text.str(), path);
+}
+
+}  // namespace splatsim
