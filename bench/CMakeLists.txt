@@ -1,1 +1,2 @@
-# bench programs are added here
+add_executable(bench_mpm_throughput mpm_throughput.cpp)
+target_link_libraries(bench_mpm_throughput PRIVATE splatsim_core)

@@ -37,39 +37,42 @@ KOKKOS_INLINE_FUNCTION Vec3<T> any_orthogonal(const Vec3<T>& a) {
 }
 }  // namespace detail
 
+namespace detail {
+// One Jacobi rotation of columns I, J of B (and V) making them orthogonal. Compile-time
+// indices keep B and V in registers. Returns false when the pair is already orthogonal.
+template <int I, int J, class T>
+KOKKOS_INLINE_FUNCTION bool jacobi_rotate(Mat3<T>& B, Mat3<T>& V) {
+  const T alpha = B(0, I) * B(0, I) + B(1, I) * B(1, I) + B(2, I) * B(2, I);
+  const T beta = B(0, J) * B(0, J) + B(1, J) * B(1, J) + B(2, J) * B(2, J);
+  const T gamma = B(0, I) * B(0, J) + B(1, I) * B(1, J) + B(2, I) * B(2, J);
+  const T eps = kmath::Eps<T>::value;
+  if (gamma * gamma <= eps * eps * alpha * beta) return false;
+  const T zeta = (beta - alpha) / (T(2) * gamma);
+  const T t = (zeta >= T(0) ? T(1) : T(-1)) / (kmath::fabs(zeta) + kmath::sqrt(T(1) + zeta * zeta));
+  const T c = T(1) / kmath::sqrt(T(1) + t * t);
+  const T s = c * t;
+  for (int r = 0; r < 3; ++r) {
+    const T bi = B(r, I), bj = B(r, J);
+    B(r, I) = c * bi - s * bj;
+    B(r, J) = s * bi + c * bj;
+    const T vi = V(r, I), vj = V(r, J);
+    V(r, I) = c * vi - s * vj;
+    V(r, J) = s * vi + c * vj;
+  }
+  return true;
+}
+}  // namespace detail
+
 template <class T>
 KOKKOS_INLINE_FUNCTION Svd3<T> svd3(const Mat3<T>& F) {
   using detail::col;
   Mat3<T> B = F;
   Mat3<T> V = identity3<T>();
-  const T eps = kmath::Eps<T>::value;
   for (int sweep = 0; sweep < 12; ++sweep) {
-    bool rotated = false;
-    for (int pair = 0; pair < 3; ++pair) {
-      const int i = pair == 2 ? 1 : 0;
-      const int j = pair == 0 ? 1 : 2;
-      T alpha = 0, beta = 0, gamma = 0;
-      for (int r = 0; r < 3; ++r) {
-        alpha += B(r, i) * B(r, i);
-        beta += B(r, j) * B(r, j);
-        gamma += B(r, i) * B(r, j);
-      }
-      if (kmath::fabs(gamma) <= eps * kmath::sqrt(alpha * beta) || gamma == T(0)) continue;
-      rotated = true;
-      const T zeta = (beta - alpha) / (T(2) * gamma);
-      const T t = (zeta >= T(0) ? T(1) : T(-1)) / (kmath::fabs(zeta) + kmath::sqrt(T(1) + zeta * zeta));
-      const T c = T(1) / kmath::sqrt(T(1) + t * t);
-      const T s = c * t;
-      for (int r = 0; r < 3; ++r) {
-        const T bi = B(r, i), bj = B(r, j);
-        B(r, i) = c * bi - s * bj;
-        B(r, j) = s * bi + c * bj;
-        const T vi = V(r, i), vj = V(r, j);
-        V(r, i) = c * vi - s * vj;
-        V(r, j) = s * vi + c * vj;
-      }
-    }
-    if (!rotated) break;
+    const bool r01 = detail::jacobi_rotate<0, 1>(B, V);
+    const bool r02 = detail::jacobi_rotate<0, 2>(B, V);
+    const bool r12 = detail::jacobi_rotate<1, 2>(B, V);
+    if (!(r01 || r02 || r12)) break;
   }
   // Sort columns by norm, descending (B and V together keep F = B V^T).
   T n[3] = {dot(col(B, 0), col(B, 0)), dot(col(B, 1), col(B, 1)), dot(col(B, 2), col(B, 2))};
@@ -86,7 +89,7 @@ KOKKOS_INLINE_FUNCTION Svd3<T> svd3(const Mat3<T>& F) {
   Svd3<T> out;
   out.V = V;
   const T s0 = kmath::sqrt(n[0]);
-  const T tiny = T(64) * eps * (s0 > T(0) ? s0 : T(1));
+  const T tiny = T(64) * kmath::Eps<T>::value * (s0 > T(0) ? s0 : T(1));
   Vec3<T> u0 = s0 > tiny ? (T(1) / s0) * col(B, 0) : vec3(T(1), T(0), T(0));
   const T s1n = kmath::sqrt(n[1]);
   Vec3<T> u1 = s1n > tiny ? (T(1) / s1n) * col(B, 1) : detail::any_orthogonal(u0);

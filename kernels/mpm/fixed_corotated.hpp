@@ -2,7 +2,7 @@
 // Fixed-corotated elasticity (Stomakhin et al. 2012), inversion-safe through the signed SVD:
 //   Psi(F) = mu sum_i (s_i - 1)^2 + lambda/2 (J - 1)^2,   P = 2 mu (F - R) + lambda (J - 1) J F^-T
 // with R = U V^T the polar rotation. J F^-T is the cofactor matrix, finite when F is singular.
-#include "kernels/math/svd3.hpp"
+#include "kernels/math/polar3.hpp"
 
 namespace splatsim::mpm {
 
@@ -21,18 +21,16 @@ struct FixedCorotated {
   // First Piola-Kirchhoff stress.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> piola(const Mat3<T>& F, T mu, T lambda) {
-    const Svd3<T> d = svd3(F);
-    const Mat3<T> R = polar_rotation(d);
-    const T J = d.s[0] * d.s[1] * d.s[2];
+    const Mat3<T> R = rotation_of(F);
+    const T J = det(F);
     return T(2) * mu * (F - R) + (lambda * (J - T(1))) * cofactor(F);
   }
 
   // Kirchhoff stress tau = P F^T, what the MLS-MPM P2G needs.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Mat3<T>& F, T mu, T lambda) {
-    const Svd3<T> d = svd3(F);
-    const Mat3<T> R = polar_rotation(d);
-    const T J = d.s[0] * d.s[1] * d.s[2];
+    const Mat3<T> R = rotation_of(F);
+    const T J = det(F);
     Mat3<T> tau = T(2) * mu * mul_abt(F - R, F);
     const T p = lambda * (J - T(1)) * J;
     tau(0, 0) += p; tau(1, 1) += p; tau(2, 2) += p;

@@ -68,7 +68,7 @@ KOKKOS_INLINE_FUNCTION void nearest_signed_permutation(const Mat3<T>& V, int per
       for (int j = 0; j < 3; ++j) {
         if (col_used[j]) continue;
         const T a = kmath::fabs(V(k, j));
-        if (a > best) { best = a; bk = k; bj = j; }
+        if (bk < 0 || a > best) { best = a; bk = k; bj = j; }  // bk < 0: also when V has NaN
       }
     }
     row_used[bk] = true;

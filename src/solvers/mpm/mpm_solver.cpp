@@ -92,6 +92,15 @@ MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
     const Shape shape = o.shape;
     points.push_back(poisson_disk_sample(shape.bounds(), o.sample_spacing * dx, o.seed,
                                          [&shape](const Vec3d& p) { return shape.contains(p); }));
+    // Cell order: neighbouring particles scatter to neighbouring nodes (cache locality).
+    auto cell_key = [&](const Vec3d& q) {
+      long key = 0;
+      for (int a = 0; a < 3; ++a)
+        key = key * geom_.n[a] + static_cast<long>(std::floor((q[a] - geom_.origin[a]) / dx));
+      return key;
+    };
+    std::sort(points.back().begin(), points.back().end(),
+              [&](const Vec3d& a, const Vec3d& b) { return cell_key(a) < cell_key(b); });
     if (points.back().empty())
       throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " + std::to_string(dx) +
                        " m: no particle fits inside it");
@@ -182,28 +191,45 @@ double MpmSolver::stable_dt(double cfl) const {
   return dt;
 }
 
+void MpmSolver::lap(double& bucket, std::chrono::steady_clock::time_point& t) const {
+  if (!timing_) return;
+  Kokkos::fence();
+  const auto now = std::chrono::steady_clock::now();
+  bucket += std::chrono::duration<double>(now - t).count();
+  t = now;
+}
+
 void MpmSolver::advance_pre_coupling(double dt_in) {
   const Real dt = Real(dt_in);
   const ExecSpace exec;
+  auto t = std::chrono::steady_clock::now();
+  // contribute() adds into the grid, so it starts from zero (with atomic scatter, reset() zeroes
+  // the grid itself and the copy is one cheap pass).
+  Kokkos::deep_copy(exec, grid_, Real(0));
   scatter_.reset();
+  lap(times_.clear, t);
   for (const ObjectRange& o : objects_)
     with_model(o.model, [&](auto model) {
       mpm::p2g<decltype(model)>(exec, o.begin, o.end, particles_, scatter_, geom_, dt);
       return 0;
     });
   ksv::contribute(grid_, scatter_);
+  lap(times_.p2g, t);
   mpm::grid_update(exec, grid_, geom_, dt, gravity_);
+  lap(times_.grid, t);
 }
 
 void MpmSolver::advance_post_coupling(double dt_in) {
   const Real dt = Real(dt_in);
   const ExecSpace exec;
+  auto t = std::chrono::steady_clock::now();
   Real max_v2 = 0;
   for (const ObjectRange& o : objects_)
     max_v2 = std::max(max_v2, with_model(o.model, [&](auto model) {
                         return mpm::g2p<decltype(model)>(exec, o.begin, o.end, particles_, grid_, geom_, dt);
                       }));
   max_v2_ = max_v2;
+  lap(times_.g2p, t);
 }
 
 void MpmSolver::check(double t, double dt) const {

@@ -1,6 +1,7 @@
 #pragma once
 // MLS-MPM driver (SPEC 5.2): owns the particle and grid Views and calls the kernels of one
 // substep in order. All MPM objects of a scene share one background grid.
+#include <chrono>
 #include <vector>
 
 #include "backends/exec_space.hpp"
@@ -47,6 +48,13 @@ class MpmSolver final : public Solver {
   const mpm::GridGeom<Real>& geometry() const { return geom_; }
   const std::vector<ObjectRange>& objects() const { return objects_; }
 
+  // Per-stage wall time (fenced; for bench programs only, it serialises the stages).
+  struct StageTimes {
+    double clear = 0, p2g = 0, grid = 0, g2p = 0;
+  };
+  void enable_stage_timing(bool on) { timing_ = on; }
+  const StageTimes& stage_times() const { return times_; }
+
  private:
   Vec3<Real> gravity_;
   mpm::GridGeom<Real> geom_;
@@ -54,7 +62,10 @@ class MpmSolver final : public Solver {
   Grid grid_;
   GridScatter scatter_;
   std::vector<ObjectRange> objects_;
-  Real max_v2_ = 0;  // from the last G2P; >= non_finite_flag when a particle went bad
+  Real max_v2_ = 0;
+  bool timing_ = false;
+  StageTimes times_;
+  void lap(double& bucket, std::chrono::steady_clock::time_point& t) const;  // from the last G2P; >= non_finite_flag when a particle went bad
 };
 
 std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>& objects);

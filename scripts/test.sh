@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# One command from a fresh Debian 12 machine: set up, build, run the whole test suite
+# (every kernel test once per enabled Kokkos backend; OpenMP with 2 threads so races show).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+bash "$here/scripts/build.sh" openmp
+cd "$here"
+OMP_NUM_THREADS=2 OMP_PROC_BIND=false ctest --preset openmp -j1 --timeout 900
