@@ -3,8 +3,7 @@
 // material's return mapping, and the boundary clamp that keeps every particle on the grid.
 // Returns max |v|^2 over the particles for the next CFL step, or kNonFinite if any particle's
 // state is NaN/Inf (the driver then locates it with first_nonfinite()).
-#include "kernels/mpm/bspline.hpp"
-#include "kernels/mpm/state.hpp"
+#include "kernels/mpm/interpolate.hpp"
 
 namespace splatsim::mpm {
 
@@ -22,32 +21,15 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
   Kokkos::parallel_reduce(
       "splatsim::mpm::g2p", Kokkos::RangePolicy<Exec>(exec, begin, end),
       KOKKOS_LAMBDA(const int pi, T& local_max) {
+        const T xp[3] = {x(pi, 0), x(pi, 1), x(pi, 2)};
         T gx[3];
-        for (int a = 0; a < 3; ++a) gx[a] = (x(pi, a) - g.origin[a]) * g.inv_dx;
-        for (int a = 0; a < 3; ++a)
-          if (!(gx[a] >= T(0.5) && gx[a] < T(g.n[a]) - T(1.5))) {
-            local_max = non_finite_flag<T>();
-            return;
-          }
-        const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]),
-                           bz = quadratic_bspline(gx[2]);
-        T vp[3] = {T(0), T(0), T(0)};
-        Mat3<T> B = zero3<T>();  // sum_i N_i v_i (x_i - x_p)^T
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) {
-              const T w = bx.w[i] * by.w[j] * bz.w[k];
-              const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
-              const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
-              for (int a = 0; a < 3; ++a) {
-                const T wv = w * grid(node, a + 1);
-                vp[a] += wv;
-                B(a, 0) += wv * d[0];
-                B(a, 1) += wv * d[1];
-                B(a, 2) += wv * d[2];
-              }
-            }
-        const Mat3<T> Cp = (T(4) * g.inv_dx * g.inv_dx) * B;
+        if (!grid_coords(g, xp, gx)) {
+          local_max = non_finite_flag<T>();
+          return;
+        }
+        T vp[3];
+        Mat3<T> Cp;
+        interpolate_apic(grid, g, gx, vp, Cp);
         T check = T(0);
         for (int a = 0; a < 3; ++a) {
           T xa = x(pi, a) + dt * vp[a];

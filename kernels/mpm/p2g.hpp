@@ -2,8 +2,7 @@
 // MLS-MPM particle-to-grid: mass, APIC momentum and the MLS-fused stress impulse
 //   (mv)_i += N_i [ m v_p + (m C_p - dt V0 (4/dx^2) P F^T) (x_i - x_p) ]
 // scattered race-free through a ScatterView (duplicated per thread on OpenMP, atomic on GPUs).
-#include "kernels/mpm/bspline.hpp"
-#include "kernels/mpm/state.hpp"
+#include "kernels/mpm/interpolate.hpp"
 
 namespace splatsim::mpm {
 
@@ -20,12 +19,11 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
   const auto lambda = p.lambda;
   Kokkos::parallel_for(
       "splatsim::mpm::p2g", Kokkos::RangePolicy<Exec>(exec, begin, end), KOKKOS_LAMBDA(const int pi) {
-        T gx[3];
-        for (int a = 0; a < 3; ++a) gx[a] = (x(pi, a) - g.origin[a]) * g.inv_dx;
         // A particle whose stencil would leave the grid (only possible for non-finite state,
         // which the guards report) scatters nothing rather than writing out of bounds.
-        for (int a = 0; a < 3; ++a)
-          if (!(gx[a] >= T(0.5) && gx[a] < T(g.n[a]) - T(1.5))) return;
+        const T xp[3] = {x(pi, 0), x(pi, 1), x(pi, 2)};
+        T gx[3];
+        if (!grid_coords(g, xp, gx)) return;
         const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]),
                            bz = quadratic_bspline(gx[2]);
         Mat3<T> Fp, Cp;

@@ -1,0 +1,42 @@
+#pragma once
+// Grid-to-point interpolation shared by particles and tracers: the APIC velocity and the
+// velocity gradient C = (4/dx^2) sum_i N_i v_i (x_i - x_p)^T at a point.
+#include "kernels/mpm/bspline.hpp"
+#include "kernels/mpm/state.hpp"
+
+namespace splatsim::mpm {
+
+// Grid coordinates of x; false when the stencil would leave the grid (non-finite x).
+template <class T>
+KOKKOS_INLINE_FUNCTION bool grid_coords(const GridGeom<T>& g, const T x[3], T gx[3]) {
+  for (int a = 0; a < 3; ++a) {
+    gx[a] = (x[a] - g.origin[a]) * g.inv_dx;
+    if (!(gx[a] >= T(0.5) && gx[a] < T(g.n[a]) - T(1.5))) return false;
+  }
+  return true;
+}
+
+template <class T, class Grid>
+KOKKOS_INLINE_FUNCTION void interpolate_apic(const Grid& grid, const GridGeom<T>& g, const T gx[3], T v[3],
+                                             Mat3<T>& C) {
+  const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]), bz = quadratic_bspline(gx[2]);
+  v[0] = v[1] = v[2] = T(0);
+  Mat3<T> B = zero3<T>();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const T w = bx.w[i] * by.w[j] * bz.w[k];
+        const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
+        const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
+        for (int a = 0; a < 3; ++a) {
+          const T wv = w * grid(node, a + 1);
+          v[a] += wv;
+          B(a, 0) += wv * d[0];
+          B(a, 1) += wv * d[1];
+          B(a, 2) += wv * d[2];
+        }
+      }
+  C = (T(4) * g.inv_dx * g.inv_dx) * B;
+}
+
+}  // namespace splatsim::mpm
