@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
   for (long target : sizes) {
     const Scene scene = block_scene(target, dx, spacing);
     const Plan plan = make_plan(scene, SolverRegistry::builtin());
-    World world(scene, plan);
+    const Assets assets = load_assets(scene);
+    World world(scene, assets, plan);
     auto* mpm = dynamic_cast<MpmSolver*>(world.find("mpm"));
     const long n = static_cast<long>(world.particle_count());
     const double cells = scene.objects[0].shape.volume() / (dx * dx * dx);

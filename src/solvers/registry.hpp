@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "assets/assets.hpp"
 #include "scene/scene.hpp"
 #include "solvers/solver.hpp"
 
@@ -16,7 +17,7 @@ struct SolverInfo {
   std::string description;
   // Effects (kernels, memory) the given objects need, e.g. "elasticity:fixed_corotated".
   std::function<std::vector<std::string>(const Scene&, const std::vector<int>& objects)> effects;
-  std::function<std::unique_ptr<Solver>(const Scene&, const std::vector<int>& objects)> create;
+  std::function<std::unique_ptr<Solver>(const Scene&, const Assets&, const std::vector<int>& objects)> create;
 };
 
 class SolverRegistry {

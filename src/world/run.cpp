@@ -59,8 +59,9 @@ nlohmann::json summary_json(const Scene& scene, const Plan& plan, const World& w
 
 RunResult run_scene(const Scene& scene, const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
+  const Assets assets = load_assets(scene);
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
-  World world(scene, plan);  // bad input (e.g. an object too small to sample) throws before any output
+  World world(scene, assets, plan);  // bad input (e.g. an object too small to sample) throws before any output
 
   RunResult r;
   r.out_dir = options.out_dir.empty() ? default_out_dir(scene) : options.out_dir;

@@ -4,8 +4,10 @@
 
 namespace splatsim {
 
-World::World(const Scene& scene, const Plan& plan, const SolverRegistry& registry) : sim_(scene.sim) {
-  for (const SolverPlan& s : plan.solvers) solvers_.push_back(registry.find(s.solver)->create(scene, s.objects));
+World::World(const Scene& scene, const Assets& assets, const Plan& plan, const SolverRegistry& registry)
+    : sim_(scene.sim) {
+  for (const SolverPlan& s : plan.solvers)
+    solvers_.push_back(registry.find(s.solver)->create(scene, assets, s.objects));
 }
 
 Solver* World::find(const std::string& name) const {

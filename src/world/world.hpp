@@ -12,7 +12,8 @@ namespace splatsim {
 
 class World {
  public:
-  World(const Scene& scene, const Plan& plan, const SolverRegistry& registry = SolverRegistry::builtin());
+  World(const Scene& scene, const Assets& assets, const Plan& plan,
+        const SolverRegistry& registry = SolverRegistry::builtin());
 
   // Substeps until time() == t_end; throws NumericalError on a non-finite state.
   void advance_to(double t_end);

@@ -49,7 +49,8 @@ poisson_ratio = 0.35
 TEST(Export, GaussiansCarryDeformedCovarianceColourAndOpacity) {
   const Scene scene = parse_scene(kScene, "export.toml");
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
-  World world(scene, plan);
+  const Assets assets = load_assets(scene);
+  World world(scene, assets, plan);
   world.advance_to(0.15);  // landed and squashed: F far from identity
   const auto* mpm = dynamic_cast<const MpmSolver*>(world.find("mpm"));
   const GaussianCloud c = world.gaussians();

@@ -43,11 +43,13 @@ density = 1000
 struct SceneRun {
   Scene scene;
   Plan plan;
+  Assets assets;
   std::unique_ptr<World> world;
   explicit SceneRun(const std::string& text) {
     scene = parse_scene(text, "test.toml");
     plan = make_plan(scene, SolverRegistry::builtin());
-    world = std::make_unique<World>(scene, plan);
+    assets = load_assets(scene);
+    world = std::make_unique<World>(scene, assets, plan);
   }
   MpmSolver& mpm() { return *dynamic_cast<MpmSolver*>(world->find("mpm")); }
 };
@@ -115,7 +117,7 @@ TEST(World, UnstableCapIsSubsteppedToTheStableLimit) {
   const Material& mat = r.scene.objects[0].material;
   const double stable = r.scene.sim.cfl * r.scene.mpm.cell_size / mat.wave_speed();
   r.scene.sim.max_dt = 10 * stable;
-  r.world = std::make_unique<World>(r.scene, r.plan);
+  r.world = std::make_unique<World>(r.scene, r.assets, r.plan);
   EXPECT_LE(r.world->next_dt(), stable * (1 + 1e-12));
   r.world->advance_to(0.15);
   EXPECT_GE(r.world->steps(), static_cast<long long>(0.15 / stable));
@@ -167,9 +169,9 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
   SolverInfo probe;
   probe.name = "probe";
   probe.effects = [](const Scene&, const std::vector<int>&) { return std::vector<std::string>{"probe"}; };
-  probe.create = [](const Scene& s, const std::vector<int>& o) -> std::unique_ptr<Solver> {
+  probe.create = [](const Scene& s, const Assets& a, const std::vector<int>& o) -> std::unique_ptr<Solver> {
     ++probe_constructed;
-    return std::make_unique<MpmSolver>(s, o);
+    return std::make_unique<MpmSolver>(s, prepare_mpm_objects(s, a, o));
   };
   registry.add(probe);
 
@@ -179,7 +181,8 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
   EXPECT_EQ(plan.solvers[0].solver, "mpm");
   EXPECT_EQ(plan.find("probe"), nullptr);
   EXPECT_TRUE(plan.couplers.empty());
-  World world(scene, plan, registry);
+  const Assets assets = load_assets(scene);
+  World world(scene, assets, plan, registry);
   EXPECT_EQ(world.solvers().size(), 1u);
   EXPECT_EQ(probe_constructed, 0);
 
@@ -187,7 +190,7 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
   Scene probe_scene = scene;
   probe_scene.objects[0].solver = "probe";
   const Plan p2 = make_plan(probe_scene, registry);
-  World w2(probe_scene, p2, registry);
+  World w2(probe_scene, assets, p2, registry);
   EXPECT_EQ(probe_constructed, 1);
   EXPECT_EQ(w2.solvers().size(), 1u);
 }

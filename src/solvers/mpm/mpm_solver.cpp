@@ -10,7 +10,6 @@
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
-#include "sampling/poisson_disk.hpp"
 #include "solvers/registry.hpp"
 
 namespace splatsim {
@@ -63,7 +62,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
   return effects;
 }
 
-MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
+MpmSolver::MpmSolver(const Scene& scene, std::vector<MpmObjectInit> inits) {
   const double dx = scene.mpm.cell_size;
   gravity_ = vec3<Real>(Real(scene.sim.gravity[0]), Real(scene.sim.gravity[1]), Real(scene.sim.gravity[2]));
   for (int a = 0; a < 3; ++a) {
@@ -79,33 +78,13 @@ MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
   geom_.wall = wall_type(scene.domain.boundary);
   geom_.friction = Real(scene.domain.friction);
 
-  // Sample objects grouped by material model, so each model's particles are contiguous.
-  std::vector<int> order(object_ids);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return static_cast<int>(model_from_name(scene.objects[size_t(a)].material.model)) <
-           static_cast<int>(model_from_name(scene.objects[size_t(b)].material.model));
+  // Group objects by material model, so each model's particles are one contiguous range.
+  std::stable_sort(inits.begin(), inits.end(), [&](const MpmObjectInit& a, const MpmObjectInit& b) {
+    return static_cast<int>(model_from_name(scene.objects[size_t(a.scene_index)].material.model)) <
+           static_cast<int>(model_from_name(scene.objects[size_t(b.scene_index)].material.model));
   });
-  std::vector<std::vector<Vec3d>> points;
   size_t total = 0;
-  for (int id : order) {
-    const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
-    const Shape shape = o.shape;
-    points.push_back(poisson_disk_sample(shape.bounds(), o.sample_spacing * dx, o.seed,
-                                         [&shape](const Vec3d& p) { return shape.contains(p); }));
-    // Cell order: neighbouring particles scatter to neighbouring nodes (cache locality).
-    auto cell_key = [&](const Vec3d& q) {
-      long key = 0;
-      for (int a = 0; a < 3; ++a)
-        key = key * geom_.n[a] + static_cast<long>(std::floor((q[a] - geom_.origin[a]) / dx));
-      return key;
-    };
-    std::sort(points.back().begin(), points.back().end(),
-              [&](const Vec3d& a, const Vec3d& b) { return cell_key(a) < cell_key(b); });
-    if (points.back().empty())
-      throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " + std::to_string(dx) +
-                       " m: no particle fits inside it");
-    total += points.back().size();
-  }
+  for (const MpmObjectInit& init : inits) total += init.particles.size();
 
   const int n = static_cast<int>(total);
   particles_.x = decltype(particles_.x)("splatsim::mpm::x", n);
@@ -126,8 +105,8 @@ MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
   auto hla = Kokkos::create_mirror_view(particles_.lambda);
   auto hobj = Kokkos::create_mirror_view(particles_.object);
   int p = 0;
-  for (size_t k = 0; k < order.size(); ++k) {
-    const ObjectSpec& o = scene.objects[static_cast<size_t>(order[k])];
+  for (size_t k = 0; k < inits.size(); ++k) {
+    const ObjectSpec& o = scene.objects[static_cast<size_t>(inits[k].scene_index)];
     ObjectRange range;
     range.name = o.name;
     range.begin = p;
@@ -136,8 +115,8 @@ MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
     range.color = o.color;
     range.opacity = o.opacity;
     // SPEC 2.2: V0 = V_total / N, m = rho V0, F = I, v from the scene.
-    const double v0 = o.shape.volume() / static_cast<double>(points[k].size());
-    for (const Vec3d& q : points[k]) {
+    const double v0 = inits[k].particle_volume;
+    for (const Vec3d& q : inits[k].particles) {
       for (int a = 0; a < 3; ++a) {
         hx(p, a) = Real(q[a]);
         hv(p, a) = Real(o.velocity[a]);
@@ -165,8 +144,8 @@ MpmSolver::MpmSolver(const Scene& scene, const std::vector<int>& object_ids) {
   grid_ = Grid("splatsim::mpm::grid", static_cast<size_t>(geom_.nodes()));
   scatter_ = GridScatter(grid_);
   double max_v2 = 0;  // initial velocities set the first CFL step
-  for (int id : object_ids) {
-    const Vec3d& v = scene.objects[static_cast<size_t>(id)].velocity;
+  for (const MpmObjectInit& init : inits) {
+    const Vec3d& v = scene.objects[static_cast<size_t>(init.scene_index)].velocity;
     max_v2 = std::max(max_v2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   }
   max_v2_ = Real(max_v2);
@@ -318,8 +297,8 @@ void register_mpm_solver(SolverRegistry& registry) {
   info.name = "mpm";
   info.description = "MLS-MPM with APIC transfers (elastic solids)";
   info.effects = mpm_effects;
-  info.create = [](const Scene& scene, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
-    return std::make_unique<MpmSolver>(scene, objects);
+  info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
+    return std::make_unique<MpmSolver>(scene, prepare_mpm_objects(scene, assets, objects));
   };
   registry.add(std::move(info));
 }

@@ -7,6 +7,7 @@
 #include "backends/exec_space.hpp"
 #include "kernels/mpm/state.hpp"
 #include "scene/scene.hpp"
+#include "solvers/mpm/mpm_setup.hpp"
 #include "solvers/solver.hpp"
 
 namespace splatsim {
@@ -28,8 +29,8 @@ class MpmSolver final : public Solver {
     double opacity = 0.95;
   };
 
-  // Samples every object into particles (Poisson-disk), allocates the grid.
-  MpmSolver(const Scene& scene, const std::vector<int>& objects);
+  // Allocates the particles of the prepared objects (see prepare_mpm_objects) and the grid.
+  MpmSolver(const Scene& scene, std::vector<MpmObjectInit> objects);
 
   std::string name() const override { return "mpm"; }
   std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
