@@ -8,6 +8,7 @@
 #include "common/errors.hpp"
 #include "io/ply_gaussians.hpp"
 #include "io/ply_info.hpp"
+#include "assets/assets.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
 #include "world/run.hpp"
@@ -30,11 +31,12 @@ int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quie
 
 int cmd_plan(const std::string& scene_path, bool json) {
   const Scene scene = load_scene(scene_path);
+  const Assets assets = load_assets(scene);
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
   if (json)
-    std::cout << plan_json(scene, plan).dump(2) << "\n";
+    std::cout << plan_json(scene, plan, &assets).dump(2) << "\n";
   else
-    std::cout << plan_text(scene, plan);
+    std::cout << plan_text(scene, plan, &assets);
   return kExitOk;
 }
 

@@ -3,6 +3,7 @@
 // opacity as a logit, scale as log(sigma), rotation as a quaternion (w, x, y, z),
 // colours as spherical-harmonic coefficients (f_dc = degree 0; f_rest channel-major).
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct GaussianCloud {
 
   int rest_per_gaussian() const { return 3 * ((sh_degree + 1) * (sh_degree + 1) - 1); }
   void resize(std::size_t n);        // sizes every array for n Gaussians
+  GaussianCloud subset(const std::vector<std::uint32_t>& indices) const;  // same layout, those rows
+  void append(const GaussianCloud& other);  // rows of a cloud with the same layout
 };
 
 constexpr double kShC0 = 0.28209479177387814;  // Y_0^0: colour = 0.5 + kShC0 * f_dc

@@ -51,14 +51,22 @@ Plan make_plan(const Scene& scene, const SolverRegistry& registry) {
   return plan;
 }
 
-std::string plan_text(const Scene& scene, const Plan& plan) {
+std::string plan_text(const Scene& scene, const Plan& plan, const Assets* assets) {
   std::ostringstream os;
   os << "scene: " << scene.path << "\n";
+  if (assets && assets->splat)
+    os << "splat: " << scene.splat.file << ": " << assets->splat->count << " Gaussians (SH degree "
+       << assets->splat->sh_degree << "), " << assets->static_count() << " static\n";
   os << "backend: Kokkos " << exec_space_name() << "\n";
   os << "solvers (" << plan.solvers.size() << "):\n";
   for (const SolverPlan& s : plan.solvers) {
     os << "  " << s.solver << ": " << s.objects.size() << " object(s):";
     for (int i : s.objects) os << " " << scene.objects[static_cast<size_t>(i)].name;
+    if (assets)
+      for (int i : s.objects)
+        if (scene.objects[size_t(i)].from_splat)
+          os << "\n    " << scene.objects[size_t(i)].name << ": " << assets->object_gaussians[size_t(i)].size()
+             << " Gaussians selected";
     os << "\n    effects:";
     for (const std::string& e : s.effects) os << " " << e;
     os << "\n";
@@ -70,9 +78,11 @@ std::string plan_text(const Scene& scene, const Plan& plan) {
   return os.str();
 }
 
-nlohmann::json plan_json(const Scene& scene, const Plan& plan) {
+nlohmann::json plan_json(const Scene& scene, const Plan& plan, const Assets* assets) {
   nlohmann::json j;
   j["scene"] = scene.path;
+  if (assets && assets->splat)
+    j["splat"] = {{"file", scene.splat.file}, {"gaussians", assets->splat->count}, {"static", assets->static_count()}};
   j["backend"] = exec_space_name();
   j["solvers"] = nlohmann::json::array();
   for (const SolverPlan& s : plan.solvers) {
@@ -80,7 +90,11 @@ nlohmann::json plan_json(const Scene& scene, const Plan& plan) {
     js["solver"] = s.solver;
     js["effects"] = s.effects;
     js["objects"] = nlohmann::json::array();
-    for (int i : s.objects) js["objects"].push_back(scene.objects[static_cast<size_t>(i)].name);
+    for (int i : s.objects) {
+      nlohmann::json jo = {{"name", scene.objects[static_cast<size_t>(i)].name}};
+      if (assets && scene.objects[size_t(i)].from_splat) jo["gaussians"] = assets->object_gaussians[size_t(i)].size();
+      js["objects"].push_back(jo);
+    }
     j["solvers"].push_back(js);
   }
   j["couplers"] = nlohmann::json::array();

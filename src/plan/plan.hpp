@@ -30,7 +30,8 @@ struct Plan {
 
 // Throws SceneError (at the object's `solver` key) for a solver this build does not have.
 Plan make_plan(const Scene& scene, const SolverRegistry& registry);
-std::string plan_text(const Scene& scene, const Plan& plan);
-nlohmann::json plan_json(const Scene& scene, const Plan& plan);
+// With assets, also how many splat Gaussians each object took and how many stay static.
+std::string plan_text(const Scene& scene, const Plan& plan, const Assets* assets = nullptr);
+nlohmann::json plan_json(const Scene& scene, const Plan& plan, const Assets* assets = nullptr);
 
 }  // namespace splatsim

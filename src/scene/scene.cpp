@@ -301,8 +301,65 @@ void parse_shape(const Table& t, Shape& s) {
   }
 }
 
+// One [object.select] region: a primitive of the selection vocabulary.
+Selection parse_selection_part(const Table& t) {
+  t.allow_only({"shape", "center", "size", "rotation", "radius", "height", "axis"});
+  t.required("shape");
+  const int kind = *t.choice("shape", {"box", "oriented_box", "sphere", "cylinder"});
+  const char* names[] = {"box", "oriented_box", "sphere", "cylinder"};
+  const std::vector<std::vector<const char*>> takes = {
+      {"size"}, {"size", "rotation"}, {"radius"}, {"radius", "height", "axis"}};
+  for (const char* k : {"size", "rotation", "radius", "height", "axis"}) {
+    const auto& mine = takes[size_t(kind)];
+    const bool belongs = std::any_of(mine.begin(), mine.end(), [&](const char* m) { return std::string_view(k) == m; });
+    if (t.has(k) && !belongs)
+      t.fail(k, std::string("not allowed for shape \"") + names[kind] + "\" (it takes: " + join(mine) + ")");
+  }
+  const Vec3d c = t.required_vec3("center");
+  auto edges = [&]() {
+    const Vec3d e = t.required_vec3("size");
+    for (double v : e) t.check(v > 0, "size", "every edge must be > 0, got " + fmt(v));
+    return e;
+  };
+  switch (kind) {
+    case 0: return Selection::box(c, edges());
+    case 1: {
+      const Vec3d e = edges();
+      return Selection::oriented_box(c, e, t.vec3("rotation").value_or(Vec3d{0, 0, 0}));
+    }
+    case 2: return Selection::sphere(c, positive(t, "radius", t.required_number("radius")));
+    default: {
+      const double r = positive(t, "radius", t.required_number("radius"));
+      const double h = positive(t, "height", t.required_number("height"));
+      return Selection::cylinder(c, r, h, t.choice("axis", {"x", "y", "z"}).value_or(2));
+    }
+  }
+}
+
+// `select` is one table or an array of tables (their union).
+Selection parse_selection(const Table& t) {
+  const toml::node& n = t.required("select");
+  if (n.is_table()) return parse_selection_part(*t.table("select"));
+  if (!n.is_array_of_tables() || n.as_array()->empty())
+    t.fail("select", std::string("expected a table or an array of tables ([[object.select]]), got ") + type_name(n));
+  std::vector<Selection> parts;
+  const toml::array& arr = *n.as_array();
+  for (std::size_t i = 0; i < arr.size(); ++i)
+    parts.push_back(parse_selection_part(Table(*arr.get(i)->as_table(), t.key("select") + "[" + std::to_string(i) + "]", t.file())));
+  return parts.size() == 1 ? parts[0] : Selection::union_of(std::move(parts));
+}
+
+void parse_fill(const Table& t, FillSpec& f, double sample_spacing) {
+  t.allow_only({"threshold", "interior_gaussians", "ghost_spacing"});
+  f.threshold = positive(t, "threshold", t.number("threshold", f.threshold));
+  f.interior_gaussians = t.boolean("interior_gaussians").value_or(f.interior_gaussians);
+  f.ghost_spacing = t.number("ghost_spacing", f.ghost_spacing);
+  t.check(f.ghost_spacing == 0 || (f.ghost_spacing >= 0.1 && f.ghost_spacing < sample_spacing), "ghost_spacing",
+          "must be 0 (no ghosts) or in [0.1, sample_spacing = " + fmt(sample_spacing) + "), got " + fmt(f.ghost_spacing));
+}
+
 ObjectSpec parse_object(const Table& t) {
-  t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis",
+  t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis", "select", "fill",
                 "velocity", "color", "opacity", "sample_spacing", "seed", "material"});
   ObjectSpec o;
   o.loc = t.loc();
@@ -311,7 +368,16 @@ ObjectSpec parse_object(const Table& t) {
           "must match [A-Za-z0-9_.-]+, got \"" + o.name + "\"");
   o.solver = t.string("solver").value_or(o.solver);
   o.solver_loc = t.loc("solver");
-  parse_shape(t, o.shape);
+  if (t.has("select")) {
+    for (const char* k : {"shape", "center", "size", "radius", "height", "axis"})
+      if (t.has(k)) t.fail(k, "not allowed with `select` (an object is either a shape or a selection of the splat)");
+    o.from_splat = true;
+    o.select_loc = t.loc("select");
+    o.select = parse_selection(t);
+  } else {
+    t.check(!t.has("fill"), "fill", "only allowed for objects with `select` (filled from the splat)");
+    parse_shape(t, o.shape);
+  }
   o.velocity = t.vec3("velocity").value_or(o.velocity);
   o.color = t.vec3("color").value_or(o.color);
   for (double c : o.color)
@@ -323,6 +389,7 @@ ObjectSpec parse_object(const Table& t) {
   const std::int64_t seed = t.integer("seed").value_or(std::int64_t(o.seed));
   t.check(seed >= 0, "seed", "must be an integer >= 0, got " + std::to_string(seed));
   o.seed = static_cast<std::uint64_t>(seed);
+  if (auto f = t.table("fill")) parse_fill(*f, o.fill, o.sample_spacing);
   t.required("material");
   parse_material(*t.table("material"), o.material);
   return o;
@@ -418,7 +485,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
   Scene s;
   s.path = path;
   const Table root(doc, "", path);
-  root.allow_only({"simulation", "domain", "mpm", "output", "object"});
+  root.allow_only({"simulation", "domain", "mpm", "output", "splat", "object"});
   if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
   if (auto t = root.table("domain")) parse_domain(*t, s.domain);
   const auto mpm = root.table("mpm");
@@ -432,6 +499,16 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
   else if (auto d = root.table("domain")) grid_loc = d->loc("max");
   check_cell_count(s, grid_loc);
   if (auto t = root.table("output")) parse_output(*t, s.output);
+  if (auto t = root.table("splat")) {
+    t->allow_only({"file", "static"});
+    s.splat.loc = t->loc("file");
+    const std::string file = t->required_string("file");
+    t->check(!file.empty(), "file", "must name a .ply file");
+    // Relative to the scene file's directory, so a scene runs from any working directory.
+    const std::filesystem::path fp(file);
+    s.splat.file = fp.is_absolute() ? file : (std::filesystem::path(path).parent_path() / fp).lexically_normal().string();
+    s.splat.static_every_frame = t->choice("static", {"once", "every_frame"}).value_or(0) == 1;
+  }
 
   const toml::node* objs = doc.get("object");
   if (objs && !objs->is_array_of_tables() &&
@@ -450,8 +527,12 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
     const auto [it, fresh] = first_line.emplace(o.name, o.loc.line);
     t.check(fresh, "name", "duplicate object name \"" + o.name + "\" (first used by the object at line " +
                                std::to_string(it->second) + ")");
-    const std::string side = sticks_out(domain, o.shape.bounds());
-    t.check(side.empty(), "center", "object is not inside the domain: it sticks out on the " + side);
+    if (o.from_splat) {
+      t.check(!s.splat.file.empty(), "select", "needs a [splat] table naming the splat file to select from");
+    } else {
+      const std::string side = sticks_out(domain, o.shape.bounds());
+      t.check(side.empty(), "center", "object is not inside the domain: it sticks out on the " + side);
+    }
     s.objects.push_back(std::move(o));
   }
   return s;

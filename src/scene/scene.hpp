@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "common/errors.hpp"
+#include "common/geometry.hpp"
+#include "splat/selection.hpp"
 
 namespace splatsim {
-
-using Vec3d = std::array<double, 3>;
 
 // Where a value came from, for error messages: "scene.toml:12:3".
 struct SourceLoc {
@@ -30,12 +30,6 @@ class SceneError : public InputError {
  private:
   SourceLoc loc_;
   std::string key_;
-};
-
-struct Aabb {
-  Vec3d lo{0, 0, 0};
-  Vec3d hi{0, 0, 0};
-  bool contains(const Aabb& other) const;
 };
 
 enum class ShapeKind { Box, Sphere, Cylinder };
@@ -65,12 +59,23 @@ struct Material {
   double wave_speed() const;
 };
 
+// How a splat object's volume is filled with particles (SPEC 2).
+struct FillSpec {
+  double threshold = 0.3;           // opacity-field threshold sigma_th: inside where d(x) > threshold
+  bool interior_gaussians = false;  // filled particles are exported as Gaussians too (tearing objects)
+  double ghost_spacing = 0;         // ghost particle spacing in units of mpm.cell_size; 0 = no ghosts
+};
+
 struct ObjectSpec {
   std::string name;
   std::string solver = "mpm";
   SourceLoc solver_loc;           // where `solver` was given (the Plan reports unknown solvers)
   Material material;
-  Shape shape;
+  Shape shape;                    // for shape objects
+  bool from_splat = false;        // true: the object is the splat's Gaussians inside `select`
+  Selection select;
+  SourceLoc select_loc;
+  FillSpec fill;
   Vec3d velocity{0, 0, 0};        // initial velocity, m/s
   Vec3d color{0.8, 0.8, 0.8};     // exported Gaussian colour, linear RGB in [0, 1]
   double opacity = 0.95;          // exported Gaussian opacity in (0, 1)
@@ -107,12 +112,19 @@ struct OutputSpec {
   int every = 1;                  // write every n-th frame
 };
 
+struct SplatSpec {
+  std::string file;               // the 3DGS .ply (resolved against the scene file's directory); empty: none
+  bool static_every_frame = false;  // Gaussians no object takes: written once (static.ply) or every frame
+  SourceLoc loc;
+};
+
 struct Scene {
   std::string path;               // the scene file, as given
   Simulation sim;
   Domain domain;
   MpmSettings mpm;
   OutputSpec output;
+  SplatSpec splat;
   std::vector<ObjectSpec> objects;
 };
 

@@ -32,7 +32,7 @@ std::string frame_name(int frame, const char* ext) {
   return buf;
 }
 
-nlohmann::json summary_json(const Scene& scene, const Plan& plan, const World& world, const RunResult& r,
+nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan& plan, const World& world, const RunResult& r,
                             const std::string& status, const std::string& error) {
   nlohmann::json j;
   j["scene"] = scene.path;
@@ -40,7 +40,7 @@ nlohmann::json summary_json(const Scene& scene, const Plan& plan, const World& w
   if (!error.empty()) j["error"] = error;
   j["backend"] = exec_space_name();
   j["precision"] = sizeof(Real) == 8 ? "double" : "float";
-  j["plan"] = plan_json(scene, plan);
+  j["plan"] = plan_json(scene, plan, &assets);
   j["solvers"] = nlohmann::json::array();
   for (const auto& s : world.solvers())
     j["solvers"].push_back({{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}});
@@ -72,10 +72,30 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   std::unique_ptr<Hdf5StateWriter> h5;
   if (scene.output.hdf5) h5 = std::make_unique<Hdf5StateWriter>(r.out_dir);
 
+  // The splat's Gaussians that no object took: the static background.
+  GaussianCloud background;
+  if (assets.splat) {
+    std::vector<std::uint32_t> idx;
+    for (std::uint32_t g = 0; g < assets.splat->count; ++g)
+      if (!assets.moving[g]) idx.push_back(g);
+    background = assets.splat->subset(idx);
+    if (scene.output.ply && !scene.splat.static_every_frame && background.count > 0)
+      write_gaussian_ply((out / "ply" / "static.ply").string(), background);
+  }
+  const bool background_every_frame = scene.splat.static_every_frame && background.count > 0;
+
   const int frames = static_cast<int>(std::llround(scene.sim.duration * scene.sim.fps));
   auto write_frame = [&](int frame) {
     if (frame % scene.output.every != 0 && frame != frames) return;
-    if (scene.output.ply) write_gaussian_ply((out / "ply" / frame_name(frame, ".ply")).string(), world.gaussians());
+    if (scene.output.ply) {
+      GaussianCloud moving = world.gaussians();
+      if (background_every_frame) {
+        GaussianCloud all = background;
+        all.append(moving);
+        moving = std::move(all);
+      }
+      write_gaussian_ply((out / "ply" / frame_name(frame, ".ply")).string(), moving);
+    }
     if (h5) h5->write(world.state(frame));
     ++r.frames_written;
   };
@@ -110,12 +130,12 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     r.substeps = world.steps();
     r.wall_seconds = elapsed();
     write_file_atomic((out / "summary.json").string(),
-                      summary_json(scene, plan, world, r, "numerical_failure", e.what()).dump(2) + "\n");
+                      summary_json(scene, assets, plan, world, r, "numerical_failure", e.what()).dump(2) + "\n");
     throw;
   }
   r.substeps = world.steps();
   r.wall_seconds = elapsed();
-  write_file_atomic((out / "summary.json").string(), summary_json(scene, plan, world, r, "ok", "").dump(2) + "\n");
+  write_file_atomic((out / "summary.json").string(), summary_json(scene, assets, plan, world, r, "ok", "").dump(2) + "\n");
   return r;
 }
 

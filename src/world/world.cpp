@@ -6,6 +6,11 @@ namespace splatsim {
 
 World::World(const Scene& scene, const Assets& assets, const Plan& plan, const SolverRegistry& registry)
     : sim_(scene.sim) {
+  // Exports keep the splat's layout (SH degree, normals, extras); without one, full INRIA degree 3.
+  layout_.sh_degree = assets.splat ? assets.splat->sh_degree : 3;
+  layout_.has_normals = assets.splat ? assets.splat->has_normals : true;
+  if (assets.splat)
+    for (const GaussianCloud::Extra& e : assets.splat->extras) layout_.extras.push_back({e.name, {}});
   for (const SolverPlan& s : plan.solvers)
     solvers_.push_back(registry.find(s.solver)->create(scene, assets, s.objects));
 }
@@ -62,9 +67,7 @@ StateFrame World::state(int frame) const {
 }
 
 GaussianCloud World::gaussians() const {
-  GaussianCloud c;
-  c.sh_degree = 3;
-  c.has_normals = true;
+  GaussianCloud c = layout_;
   for (const auto& s : solvers_) s->append_gaussians(c);
   return c;
 }

@@ -29,11 +29,12 @@ class World {
   Solver* find(const std::string& name) const;
 
   StateFrame state(int frame) const;
-  GaussianCloud gaussians() const;
+  GaussianCloud gaussians() const;  // every moving Gaussian the solvers export
   EnergyBudget energy() const;
 
  private:
   Simulation sim_;
+  GaussianCloud layout_;  // empty cloud with the export's SH degree, normals and extra properties
   std::vector<std::unique_ptr<Solver>> solvers_;
   double time_ = 0;
   double last_dt_ = 0;

@@ -5,6 +5,7 @@
 
 #include "common/errors.hpp"
 #include "sampling/poisson_disk.hpp"
+#include "splat/fill.hpp"
 
 namespace splatsim {
 
@@ -34,14 +35,44 @@ MpmObjectInit sample_shape(const Scene& scene, int id) {
   init.particle_volume = shape.volume() / static_cast<double>(init.particles.size());
   return init;
 }
+// SPEC 2: the volume the object's Gaussians enclose, filled with Poisson-disk particles (and
+// ghosts); its Gaussians become tracers driven by the simulation.
+MpmObjectInit fill_splat_object(const Scene& scene, const Assets& assets, int id) {
+  const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
+  const double dx = scene.mpm.cell_size;
+  FillOptions opt;
+  opt.cell_size = dx;
+  opt.threshold = o.fill.threshold;
+  opt.spacing_cells = o.sample_spacing;
+  opt.seed = o.seed;
+  opt.ghost_spacing = o.fill.ghost_spacing * dx;
+  const FillResult r = fill_gaussians(*assets.splat, assets.object_gaussians[static_cast<size_t>(id)], opt);
+  if (r.positions.empty())
+    throw SceneError(o.select_loc, "object[" + std::to_string(id) + "].fill.threshold",
+                     "the opacity field of the selected Gaussians never exceeds the threshold " +
+                         std::to_string(o.fill.threshold) + ": no particle fits; lower the threshold or mpm.cell_size");
+  MpmObjectInit init;
+  init.scene_index = id;
+  init.particles = r.positions;  // already in cell order: real particles, then ghosts
+  for (Vec3d& p : init.particles)  // the fill grid may reach past the domain by a cell: keep them on the grid
+    for (int a = 0; a < 3; ++a) p[a] = std::min(std::max(p[a], scene.domain.min[a]), scene.domain.max[a]);
+  if (r.ghost_count > 0) init.ghost = r.is_ghost;
+  init.particle_volume = r.particle_volume;
+  init.export_particles = o.fill.interior_gaussians;
+  init.gaussians = assets.object_gaussians[static_cast<size_t>(id)];
+  return init;
+}
 }  // namespace
 
 std::vector<MpmObjectInit> prepare_mpm_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids) {
-  (void)assets;
   std::vector<MpmObjectInit> out;
   for (int id : ids) {
-    out.push_back(sample_shape(scene, id));
-    sort_into_cells(out.back().particles, scene);
+    if (scene.objects[static_cast<size_t>(id)].from_splat) {
+      out.push_back(fill_splat_object(scene, assets, id));
+    } else {
+      out.push_back(sample_shape(scene, id));
+      sort_into_cells(out.back().particles, scene);
+    }
   }
   return out;
 }

@@ -9,6 +9,7 @@
 #include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
+#include "kernels/splat/drive_gaussians.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
 #include "solvers/registry.hpp"
 
@@ -62,7 +63,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
   return effects;
 }
 
-MpmSolver::MpmSolver(const Scene& scene, std::vector<MpmObjectInit> inits) {
+MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmObjectInit> inits) {
   const double dx = scene.mpm.cell_size;
   gravity_ = vec3<Real>(Real(scene.sim.gravity[0]), Real(scene.sim.gravity[1]), Real(scene.sim.gravity[2]));
   for (int a = 0; a < 3; ++a) {
@@ -83,8 +84,14 @@ MpmSolver::MpmSolver(const Scene& scene, std::vector<MpmObjectInit> inits) {
     return static_cast<int>(model_from_name(scene.objects[size_t(a.scene_index)].material.model)) <
            static_cast<int>(model_from_name(scene.objects[size_t(b.scene_index)].material.model));
   });
-  size_t total = 0;
-  for (const MpmObjectInit& init : inits) total += init.particles.size();
+  size_t total = 0, total_tracers = 0;
+  bool any_ghost = false;
+  for (const MpmObjectInit& init : inits) {
+    total += init.particles.size();
+    total_tracers += init.gaussians.size();
+    any_ghost = any_ghost || !init.ghost.empty();
+  }
+  if (any_ghost) ghost_.reserve(total);
 
   const int n = static_cast<int>(total);
   particles_.x = decltype(particles_.x)("splatsim::mpm::x", n);
@@ -114,6 +121,7 @@ MpmSolver::MpmSolver(const Scene& scene, std::vector<MpmObjectInit> inits) {
     range.wave_speed = o.material.wave_speed();
     range.color = o.color;
     range.opacity = o.opacity;
+    range.export_particles = inits[k].export_particles;
     // SPEC 2.2: V0 = V_total / N, m = rho V0, F = I, v from the scene.
     const double v0 = inits[k].particle_volume;
     for (const Vec3d& q : inits[k].particles) {
@@ -130,7 +138,43 @@ MpmSolver::MpmSolver(const Scene& scene, std::vector<MpmObjectInit> inits) {
       ++p;
     }
     range.end = p;
+    if (any_ghost)
+      for (size_t q = 0; q < inits[k].particles.size(); ++q) ghost_.push_back(inits[k].ghost.empty() ? 0 : inits[k].ghost[q]);
+    range.tracer_begin = static_cast<int>(tracer_source_.size());
+    tracer_source_.insert(tracer_source_.end(), inits[k].gaussians.begin(), inits[k].gaussians.end());
+    range.tracer_end = static_cast<int>(tracer_source_.size());
     objects_.push_back(range);
+  }
+  if (total_tracers > 0) {
+    // The original Gaussians, with their rest shape and colour, ride the velocity field.
+    splat_ = assets.splat;
+    const GaussianCloud& c = *splat_;
+    const int nt = static_cast<int>(total_tracers), K = c.rest_per_gaussian();
+    tracers_.x = decltype(tracers_.x)("splatsim::mpm::tracer_x", nt);
+    tracers_.F = decltype(tracers_.F)("splatsim::mpm::tracer_F", nt);
+    tracer_rest_scale_ = decltype(tracer_rest_scale_)("splatsim::mpm::tracer_rest_scale", nt);
+    tracer_rest_rot_ = decltype(tracer_rest_rot_)("splatsim::mpm::tracer_rest_rot", nt);
+    tracer_rest_sh_ = decltype(tracer_rest_sh_)("splatsim::mpm::tracer_rest_sh", nt, K);
+    auto tx = Kokkos::create_mirror_view(tracers_.x);
+    auto tF = Kokkos::create_mirror_view(tracers_.F);
+    auto ts = Kokkos::create_mirror_view(tracer_rest_scale_);
+    auto tr = Kokkos::create_mirror_view(tracer_rest_rot_);
+    auto tsh = Kokkos::create_mirror_view(tracer_rest_sh_);
+    for (int t = 0; t < nt; ++t) {
+      const size_t g = tracer_source_[static_cast<size_t>(t)];
+      for (int a = 0; a < 3; ++a) {
+        tx(t, a) = Real(c.xyz[g * 3 + a]);
+        ts(t, a) = c.scale[g * 3 + a];
+        for (int b = 0; b < 3; ++b) tF(t, a, b) = Real(a == b ? 1 : 0);
+      }
+      for (int a = 0; a < 4; ++a) tr(t, a) = c.rot[g * 4 + a];
+      for (int j = 0; j < K; ++j) tsh(t, j) = c.f_rest[g * static_cast<size_t>(K) + static_cast<size_t>(j)];
+    }
+    Kokkos::deep_copy(tracers_.x, tx);
+    Kokkos::deep_copy(tracers_.F, tF);
+    Kokkos::deep_copy(tracer_rest_scale_, ts);
+    Kokkos::deep_copy(tracer_rest_rot_, tr);
+    Kokkos::deep_copy(tracer_rest_sh_, tsh);
   }
   Kokkos::deep_copy(particles_.x, hx);
   Kokkos::deep_copy(particles_.v, hv);
@@ -158,7 +202,9 @@ std::size_t MpmSolver::device_bytes() const {
                                 !std::is_same<GridScatter::internal_view_type, Grid>::value
                             ? static_cast<size_t>(ExecSpace().concurrency())
                             : 0;
-  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies);
+  const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * (12 * sizeof(Real) + 7 * sizeof(float)) +
+                              tracer_rest_sh_.span() * sizeof(float);
+  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes;
 }
 
 double MpmSolver::stable_dt(double cfl) const {
@@ -208,6 +254,7 @@ void MpmSolver::advance_post_coupling(double dt_in) {
                         return mpm::g2p<decltype(model)>(exec, o.begin, o.end, particles_, grid_, geom_, dt);
                       }));
   max_v2_ = max_v2;
+  if (tracers_.size() > 0) mpm::g2p_tracers(exec, tracers_, grid_, geom_, dt);
   lap(times_.g2p, t);
 }
 
@@ -251,6 +298,13 @@ void MpmSolver::append_state(StateFrame& frame) const {
 }
 
 void MpmSolver::append_gaussians(GaussianCloud& cloud) const {
+  append_particle_gaussians(cloud);
+  if (tracers_.size() > 0) append_tracer_gaussians(cloud);
+}
+
+// Particles of objects that export them (shapes; splat objects with interior_gaussians), ghosts
+// never: isotropic rest Gaussians of the particle's volume, deformed by F, the object's colour.
+void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
   const int n = particles_.size();
   Kokkos::View<float* [3], Device> log_scale("splatsim::mpm::export_scale", n);
   Kokkos::View<float* [4], Device> rot("splatsim::mpm::export_rot", n);
@@ -258,23 +312,56 @@ void MpmSolver::append_gaussians(GaussianCloud& cloud) const {
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
   auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
   auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
-  const size_t first = cloud.count;
-  cloud.resize(first + static_cast<size_t>(n));
-  const int rest = cloud.rest_per_gaussian();
   for (const ObjectRange& o : objects_) {
+    if (!o.export_particles) continue;
     const float logit = static_cast<float>(std::log(o.opacity / (1 - o.opacity)));
+    size_t g = cloud.count;
+    size_t exported = 0;
+    for (int p = o.begin; p < o.end; ++p) exported += ghost_.empty() || !ghost_[static_cast<size_t>(p)];
+    cloud.resize(g + exported);
     for (int p = o.begin; p < o.end; ++p) {
-      const size_t g = first + static_cast<size_t>(p);
+      if (!ghost_.empty() && ghost_[static_cast<size_t>(p)]) continue;
       for (int a = 0; a < 3; ++a) {
         cloud.xyz[g * 3 + a] = static_cast<float>(hx(p, a));
-        if (cloud.has_normals) cloud.normal[g * 3 + a] = 0.f;
         cloud.f_dc[g * 3 + a] = static_cast<float>((o.color[a] - 0.5) / kShC0);
         cloud.scale[g * 3 + a] = hs(p, a);
       }
-      for (int c = 0; c < rest; ++c) cloud.f_rest[g * static_cast<size_t>(rest) + c] = 0.f;
       for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(p, c);
       cloud.opacity[g] = logit;
+      ++g;
     }
+  }
+}
+
+// The splat Gaussians the objects drive: original colour, opacity and extra properties; centre,
+// covariance and SH turned by the material.
+void MpmSolver::append_tracer_gaussians(GaussianCloud& cloud) const {
+  const GaussianCloud& src = *splat_;
+  const int nt = tracers_.size(), K = src.rest_per_gaussian();
+  Kokkos::View<float* [3], Device> log_scale("splatsim::mpm::tracer_scale", nt);
+  Kokkos::View<float* [4], Device> rot("splatsim::mpm::tracer_rot", nt);
+  Kokkos::View<float**, Device> sh("splatsim::mpm::tracer_sh", nt, K);
+  splat::drive_gaussians(ExecSpace(), tracers_.F, tracer_rest_scale_, tracer_rest_rot_, tracer_rest_sh_, src.sh_degree,
+                         sh_rotation_tables(), log_scale, rot, sh);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), tracers_.x);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
+  auto hsh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sh);
+  const size_t first = cloud.count;
+  cloud.resize(first + static_cast<size_t>(nt));
+  const int Kout = cloud.rest_per_gaussian();
+  for (int t = 0; t < nt; ++t) {
+    const size_t g = first + static_cast<size_t>(t), s = tracer_source_[static_cast<size_t>(t)];
+    for (int a = 0; a < 3; ++a) {
+      cloud.xyz[g * 3 + a] = static_cast<float>(hx(t, a));
+      cloud.f_dc[g * 3 + a] = src.f_dc[s * 3 + a];
+      cloud.scale[g * 3 + a] = hs(t, a);
+      cloud.normal[g * 3 + a] = src.normal[s * 3 + a];
+    }
+    for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(t, c);
+    cloud.opacity[g] = src.opacity[s];
+    for (int j = 0; j < K && j < Kout; ++j) cloud.f_rest[g * size_t(Kout) + size_t(j)] = hsh(t, j);
+    for (size_t e = 0; e < cloud.extras.size() && e < src.extras.size(); ++e) cloud.extras[e].values[g] = src.extras[e].values[s];
   }
 }
 
@@ -298,7 +385,7 @@ void register_mpm_solver(SolverRegistry& registry) {
   info.description = "MLS-MPM with APIC transfers (elastic solids)";
   info.effects = mpm_effects;
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
-    return std::make_unique<MpmSolver>(scene, prepare_mpm_objects(scene, assets, objects));
+    return std::make_unique<MpmSolver>(scene, assets, prepare_mpm_objects(scene, assets, objects));
   };
   registry.add(std::move(info));
 }

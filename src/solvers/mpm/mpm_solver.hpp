@@ -2,10 +2,12 @@
 // MLS-MPM driver (SPEC 5.2): owns the particle and grid Views and calls the kernels of one
 // substep in order. All MPM objects of a scene share one background grid.
 #include <chrono>
+#include <memory>
 #include <vector>
 
 #include "backends/exec_space.hpp"
 #include "kernels/mpm/state.hpp"
+#include "kernels/mpm/tracers.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_setup.hpp"
 #include "solvers/solver.hpp"
@@ -27,10 +29,12 @@ class MpmSolver final : public Solver {
     double wave_speed = 0;   // m/s
     Vec3d color{0.8, 0.8, 0.8};
     double opacity = 0.95;
+    bool export_particles = true;    // particles become Gaussians in the output
+    int tracer_begin = 0, tracer_end = 0;  // the splat Gaussians this object drives
   };
 
   // Allocates the particles of the prepared objects (see prepare_mpm_objects) and the grid.
-  MpmSolver(const Scene& scene, std::vector<MpmObjectInit> objects);
+  MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmObjectInit> objects);
 
   std::string name() const override { return "mpm"; }
   std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
@@ -48,6 +52,7 @@ class MpmSolver final : public Solver {
   const Grid& grid() const { return grid_; }
   const mpm::GridGeom<Real>& geometry() const { return geom_; }
   const std::vector<ObjectRange>& objects() const { return objects_; }
+  const mpm::Tracers<Real, Device>& tracers() const { return tracers_; }
 
   // Per-stage wall time (fenced; for bench programs only, it serialises the stages).
   struct StageTimes {
@@ -63,6 +68,16 @@ class MpmSolver final : public Solver {
   Grid grid_;
   GridScatter scatter_;
   std::vector<ObjectRange> objects_;
+  std::vector<std::uint8_t> ghost_;  // host, per particle: never exported (empty: no ghosts)
+  // Driven splat Gaussians (allocated only when an object selects from a splat).
+  mpm::Tracers<Real, Device> tracers_;
+  std::shared_ptr<const GaussianCloud> splat_;
+  std::vector<std::uint32_t> tracer_source_;           // host: splat index of each tracer
+  Kokkos::View<float* [3], Device> tracer_rest_scale_;  // log sigma
+  Kokkos::View<float* [4], Device> tracer_rest_rot_;
+  Kokkos::View<float**, Device> tracer_rest_sh_;        // (N, 3K) f_rest order
+  void append_particle_gaussians(GaussianCloud& cloud) const;
+  void append_tracer_gaussians(GaussianCloud& cloud) const;
   Real max_v2_ = 0;
   bool timing_ = false;
   StageTimes times_;
