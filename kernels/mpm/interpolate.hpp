@@ -39,4 +39,44 @@ KOKKOS_INLINE_FUNCTION void interpolate_apic(const Grid& grid, const GridGeom<T>
   C = (T(4) * g.inv_dx * g.inv_dx) * B;
 }
 
+// For points near or outside the material's edge (a splat's surface Gaussians): interpolate
+// over the nodes that carry mass only, with renormalised weights, so a Gaussian at the edge
+// moves with the material instead of being slowed by empty nodes. C uses v_i - v so uniform
+// motion gives C = 0 exactly. Returns false when no node in the stencil has mass.
+template <class T, class Grid>
+KOKKOS_INLINE_FUNCTION bool interpolate_material(const Grid& grid, const GridGeom<T>& g, const T gx[3], T v[3],
+                                                 Mat3<T>& C) {
+  const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]), bz = quadratic_bspline(gx[2]);
+  T wsum = T(0);
+  v[0] = v[1] = v[2] = T(0);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
+        if (!(grid(node, 0) > T(0))) continue;
+        const T w = bx.w[i] * by.w[j] * bz.w[k];
+        wsum += w;
+        for (int a = 0; a < 3; ++a) v[a] += w * grid(node, a + 1);
+      }
+  C = zero3<T>();
+  if (!(wsum > T(0))) return false;
+  for (int a = 0; a < 3; ++a) v[a] /= wsum;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
+        if (!(grid(node, 0) > T(0))) continue;
+        const T w = bx.w[i] * by.w[j] * bz.w[k] / wsum;
+        const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
+        for (int a = 0; a < 3; ++a) {
+          const T dv = w * (grid(node, a + 1) - v[a]);
+          C(a, 0) += dv * d[0];
+          C(a, 1) += dv * d[1];
+          C(a, 2) += dv * d[2];
+        }
+      }
+  C = (T(4) * g.inv_dx * g.inv_dx) * C;
+  return true;
+}
+
 }  // namespace splatsim::mpm

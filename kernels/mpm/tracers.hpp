@@ -1,7 +1,7 @@
 #pragma once
 // Passive points carried by the MPM velocity field (the original Gaussians of a splat object,
-// as PhysGaussian moves them): each gets the grid's APIC velocity and velocity gradient at its
-// position, x += dt v, F = (I + dt grad v) F. They do not scatter, so they add no mass.
+// as PhysGaussian moves them): each gets the material's velocity and velocity gradient at its
+// position (interpolate_material), x += dt v, F = (I + dt grad v) F. They add no mass.
 #include "kernels/mpm/interpolate.hpp"
 
 namespace splatsim::mpm {
@@ -25,7 +25,7 @@ void g2p_tracers(const Exec& exec, const Tracers<T, Device>& tr, const GridNodes
         if (!grid_coords(g, xp, gx)) return;  // non-finite: the particles' guard reports the run
         T vp[3];
         Mat3<T> L;
-        interpolate_apic(grid, g, gx, vp, L);
+        if (!interpolate_material(grid, g, gx, vp, L)) return;  // no material near: stays put
         for (int a = 0; a < 3; ++a) {
           T xa = x(pi, a) + dt * vp[a];
           xa = xa < g.lo[a] ? g.lo[a] : (xa > g.hi[a] ? g.hi[a] : xa);

@@ -53,6 +53,8 @@ class MpmSolver final : public Solver {
   const mpm::GridGeom<Real>& geometry() const { return geom_; }
   const std::vector<ObjectRange>& objects() const { return objects_; }
   const mpm::Tracers<Real, Device>& tracers() const { return tracers_; }
+  mpm::Tracers<Real, Device>& tracers() { return tracers_; }
+  const std::vector<std::uint32_t>& tracer_sources() const { return tracer_source_; }
 
   // Per-stage wall time (fenced; for bench programs only, it serialises the stages).
   struct StageTimes {
