@@ -171,7 +171,7 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
   probe.effects = [](const Scene&, const std::vector<int>&) { return std::vector<std::string>{"probe"}; };
   probe.create = [](const Scene& s, const Assets& a, const std::vector<int>& o) -> std::unique_ptr<Solver> {
     ++probe_constructed;
-    return std::make_unique<MpmSolver>(s, prepare_mpm_objects(s, a, o));
+    return std::make_unique<MpmSolver>(s, a, prepare_mpm_objects(s, a, o));
   };
   registry.add(probe);
 
