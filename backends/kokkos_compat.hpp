@@ -2,6 +2,9 @@
 // The one place that hides Kokkos version differences from kernels.
 //  - math: Kokkos::Experimental:: in 3.4-3.6, Kokkos:: from 3.7, Experimental gone in 4.3
 //  - ScatterView lives in Kokkos::Experimental in every supported version.
+//  - atomics: Kokkos::atomic_increment/atomic_decrement are deprecated in 4.x and gone when
+//    Kokkos_ENABLE_DEPRECATED_CODE_4=OFF (as in 5.0); their replacements atomic_inc/atomic_dec
+//    do not exist in 3.4.  Use Kokkos::atomic_add(p, T(1)) / atomic_fetch_add, valid in all.
 #include <Kokkos_Core.hpp>
 #include <Kokkos_ScatterView.hpp>
 
