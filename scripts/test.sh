@@ -4,5 +4,6 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bash "$here/scripts/build.sh" openmp
+bash "$here/scripts/splat_transform_check.sh" >/dev/null || echo "[test] no splat-transform: the interop test will fail" >&2
 cd "$here"
 OMP_NUM_THREADS=2 OMP_PROC_BIND=false ctest --preset openmp -j1 --timeout 900

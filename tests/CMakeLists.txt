@@ -49,3 +49,23 @@ foreach(_src ${SPLATSIM_HOST_TESTS})
   add_test(NAME ${_name} COMMAND ${_name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(${_name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false")
 endforeach()
+
+# Interop with an independent reader (tests/host/test_splat_transform_interop.cpp): the
+# splat-transform CLI that scripts/splat_transform_check.sh installs (scripts/test.sh runs it).
+if(NOT DEFINED SPLATSIM_SPLAT_TRANSFORM)
+  if(DEFINED ENV{SPLATSIM_DEPS})
+    set(SPLATSIM_SPLAT_TRANSFORM "$ENV{SPLATSIM_DEPS}/npm/splat-transform/node_modules/.bin/splat-transform")
+  else()
+    set(SPLATSIM_SPLAT_TRANSFORM "$ENV{HOME}/.cache/splatsim/npm/splat-transform/node_modules/.bin/splat-transform")
+  endif()
+endif()
+if(TEST test_splat_transform_interop)
+  set_tests_properties(test_splat_transform_interop PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;SPLATSIM_SPLAT_TRANSFORM=${SPLATSIM_SPLAT_TRANSFORM}")
+endif()
+
+# libFuzzer + ASan/UBSan on the .ply reader for SPLATSIM_FUZZ_SECONDS (default 60) seconds:
+# scripts/fuzz.sh builds fuzz/ with clang on its own (reader sources only, no Kokkos), seeds it
+# with ../shared/data/gs and fails on any finding (77 = skipped: no clang, outside CI only).
+add_test(NAME fuzz_ply_reader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_ply_reader PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

@@ -299,6 +299,7 @@ std::vector<Target> plan_targets(const std::string& path, const Element& v, Gaus
   for (const std::string& n : extra_names) c.extras.push_back(GaussianCloud::Extra{n, {}});
   c.resize(std::size_t(v.count));
   if (!have_opacity) std::fill(c.opacity.begin(), c.opacity.end(), 0.0f);
+  if (v.count == 0) return {};  // no rows: no pointers into the (empty) arrays
 
   std::vector<Target> t;
   std::size_t off = 0;
@@ -559,6 +560,7 @@ void read_ascii(const std::string& path, std::FILE* f, std::uint64_t file_size, 
   };
   for (std::size_t e = 0; e < h.vertex_index; ++e) {
     const Element& el = h.elements[e];
+    if (el.props.empty()) continue;  // no values to skip, whatever the count
     for (std::uint64_t i = 0; i < el.count; ++i)
       for (const Property& p : el.props) {
         next("element '" + el.name + "' item " + std::to_string(i));
