@@ -1,2 +1,5 @@
 add_executable(bench_mpm_throughput mpm_throughput.cpp)
 target_link_libraries(bench_mpm_throughput PRIVATE splatsim_core)
+add_executable(bench_splat_fill splat_fill.cpp)
+target_link_libraries(bench_splat_fill PRIVATE splatsim_core)
+target_compile_definitions(bench_splat_fill PRIVATE SPLATSIM_BENCH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
