@@ -4,7 +4,8 @@
 #include <cmath>
 
 #include "common/errors.hpp"
-#include "sampling/poisson_disk.hpp"
+#include "backends/exec_space.hpp"
+#include "kernels/sampling/poisson_disk.hpp"
 #include "splat/fill.hpp"
 
 namespace splatsim {
@@ -22,19 +23,44 @@ void sort_into_cells(std::vector<Vec3d>& pts, const Scene& scene) {
   std::sort(pts.begin(), pts.end(), [&](const Vec3d& a, const Vec3d& b) { return key(a) < key(b); });
 }
 
+// Poisson-disk points inside a primitive shape, on the device (deterministic for the seed).
+template <class Region>
+std::vector<Vec3d> sample_region(const Aabb& box, double r, std::uint64_t seed, const Region& region) {
+  const auto pts = sampling::poisson_disk_sample<double>(ExecSpace(), vec3(box.lo[0], box.lo[1], box.lo[2]),
+                                                         vec3(box.hi[0], box.hi[1], box.hi[2]), r, seed, region);
+  const auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pts);
+  std::vector<Vec3d> out(h.extent(0));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = {h(i, 0), h(i, 1), h(i, 2)};
+  return out;
+}
+
 MpmObjectInit sample_shape(const Scene& scene, int id) {
   const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
-  const Shape shape = o.shape;
+  const Shape& s = o.shape;
+  const Aabb box = s.bounds();
+  const double r = o.sample_spacing * scene.mpm.cell_size;
   MpmObjectInit init;
   init.scene_index = id;
-  init.particles = poisson_disk_sample(shape.bounds(), o.sample_spacing * scene.mpm.cell_size, o.seed,
-                                       [&shape](const Vec3d& p) { return shape.contains(p); });
+  switch (s.kind) {
+    case ShapeKind::Box:
+      init.particles = sample_region(box, r, o.seed,
+                                     sampling::BoxRegion<double>{{box.lo[0], box.lo[1], box.lo[2]}, {box.hi[0], box.hi[1], box.hi[2]}});
+      break;
+    case ShapeKind::Sphere:
+      init.particles = sample_region(box, r, o.seed, sampling::SphereRegion<double>{{s.center[0], s.center[1], s.center[2]}, s.radius});
+      break;
+    case ShapeKind::Cylinder:
+      init.particles = sample_region(
+          box, r, o.seed, sampling::CylinderRegion<double>{{s.center[0], s.center[1], s.center[2]}, s.radius, s.height, s.axis});
+      break;
+  }
   if (init.particles.empty())
     throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " +
                      std::to_string(scene.mpm.cell_size) + " m: no particle fits inside it");
-  init.particle_volume = shape.volume() / static_cast<double>(init.particles.size());
+  init.particle_volume = s.volume() / static_cast<double>(init.particles.size());
   return init;
 }
+
 // SPEC 2: the volume the object's Gaussians enclose, filled with Poisson-disk particles (and
 // ghosts); its Gaussians become tracers driven by the simulation.
 MpmObjectInit fill_splat_object(const Scene& scene, const Assets& assets, int id) {
