@@ -1,5 +1,6 @@
 #include "assets/assets.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -10,19 +11,66 @@ namespace splatsim {
 
 std::size_t Assets::static_count() const {
   std::size_t n = 0;
-  for (std::uint8_t m : moving) n += m ? 0 : 1;
+  for (std::size_t g = 0; g < moving.size(); ++g) n += (moving[g] || skipped[g]) ? 0 : 1;
   return n;
 }
+
+namespace {
+// Trained files hold NaNs, zero quaternions and runaway scales now and then: skip, repair or clamp
+// them (counted) so that one bad Gaussian cannot poison the opacity field or the export.
+SplatHealth sanitize(GaussianCloud& c, std::vector<std::uint8_t>& skipped, double max_sigma) {
+  SplatHealth h;
+  skipped.assign(c.count, 0);
+  const float lo = static_cast<float>(std::log(1e-9)), hi = static_cast<float>(std::log(max_sigma));
+  for (std::size_t g = 0; g < c.count; ++g) {
+    bool finite = std::isfinite(c.opacity[g]);
+    for (int a = 0; a < 3; ++a)
+      finite = finite && std::isfinite(c.xyz[g * 3 + a]) && std::isfinite(c.scale[g * 3 + a]) && std::isfinite(c.f_dc[g * 3 + a]);
+    for (int a = 0; a < 4; ++a) finite = finite && std::isfinite(c.rot[g * 4 + a]);
+    if (!finite) {
+      skipped[g] = 1;
+      ++h.non_finite;
+      continue;
+    }
+    float* q = &c.rot[g * 4];
+    if (q[0] == 0 && q[1] == 0 && q[2] == 0 && q[3] == 0) {
+      q[0] = 1;
+      ++h.zero_rotation;
+    }
+    bool clamped = false;
+    for (int a = 0; a < 3; ++a) {
+      float& s = c.scale[g * 3 + a];
+      if (s > hi || s < lo) {
+        s = std::min(std::max(s, lo), hi);
+        clamped = true;
+      }
+    }
+    h.absurd_scale += clamped;
+  }
+  return h;
+}
+}  // namespace
 
 Assets load_assets(const Scene& scene) {
   Assets a;
   a.object_gaussians.resize(scene.objects.size());
   if (scene.splat.file.empty()) return a;
+  auto cloud_rw = std::make_shared<GaussianCloud>();
   try {
-    a.splat = std::make_shared<const GaussianCloud>(read_gaussian_ply(scene.splat.file));
+    *cloud_rw = read_gaussian_ply(scene.splat.file);
   } catch (const InputError& e) {
     throw SceneError(scene.splat.loc, "splat.file", e.what());
   }
+  double diag = 0;
+  for (int ax = 0; ax < 3; ++ax) diag += std::pow(scene.domain.max[ax] - scene.domain.min[ax], 2);
+  a.health = sanitize(*cloud_rw, a.skipped, std::sqrt(diag));
+  auto warn = [&](std::size_t n, const std::string& what) {
+    if (n) a.warnings.push_back(scene.splat.file + ": " + std::to_string(n) + " Gaussian(s) " + what);
+  };
+  warn(a.health.non_finite, "with NaN/Inf values skipped");
+  warn(a.health.zero_rotation, "with a zero quaternion given the identity rotation");
+  warn(a.health.absurd_scale, "with absurd scales clamped to [1e-9 m, the domain diagonal]");
+  a.splat = cloud_rw;
   const GaussianCloud& cloud = *a.splat;
   a.moving.assign(cloud.count, 0);
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
@@ -32,7 +80,7 @@ Assets load_assets(const Scene& scene) {
     // A Gaussian inside several selections belongs to the first object that selects it.
     std::vector<std::uint32_t> mine;
     for (std::uint32_t g : select_gaussians(cloud, o.select))
-      if (!a.moving[g]) {
+      if (!a.moving[g] && !a.skipped[g]) {
         a.moving[g] = 1;
         mine.push_back(g);
       }

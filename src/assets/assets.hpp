@@ -3,6 +3,7 @@
 // and which of its Gaussians each object takes. Bad or missing files are InputErrors (exit 2).
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "io/gaussian_cloud.hpp"
@@ -10,11 +11,21 @@
 
 namespace splatsim {
 
+// What load_assets found wrong in the splat and how it was handled (also printed as warnings).
+struct SplatHealth {
+  std::size_t non_finite = 0;     // NaN/Inf in position, scale, rotation, opacity or colour: skipped
+  std::size_t zero_rotation = 0;  // |q| = 0: replaced by the identity
+  std::size_t absurd_scale = 0;   // sigma above the domain diagonal or below 1e-9 m: clamped
+};
+
 struct Assets {
   std::shared_ptr<const GaussianCloud> splat;                 // null when the scene has none
   std::vector<std::vector<std::uint32_t>> object_gaussians;   // per scene object: splat indices it took
   std::vector<std::uint8_t> moving;                           // per splat Gaussian: 1 if an object took it
-  std::size_t static_count() const;                           // Gaussians no object took
+  std::vector<std::uint8_t> skipped;                          // per splat Gaussian: 1 if unusable (non-finite)
+  SplatHealth health;
+  std::vector<std::string> warnings;                          // for the user (stderr)
+  std::size_t static_count() const;                           // usable Gaussians no object took
 };
 
 Assets load_assets(const Scene& scene);

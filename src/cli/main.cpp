@@ -32,6 +32,7 @@ int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quie
 int cmd_plan(const std::string& scene_path, bool json) {
   const Scene scene = load_scene(scene_path);
   const Assets assets = load_assets(scene);
+  for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
   if (json)
     std::cout << plan_json(scene, plan, &assets).dump(2) << "\n";

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -77,7 +78,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   if (assets.splat) {
     std::vector<std::uint32_t> idx;
     for (std::uint32_t g = 0; g < assets.splat->count; ++g)
-      if (!assets.moving[g]) idx.push_back(g);
+      if (!assets.moving[g] && !assets.skipped[g]) idx.push_back(g);
     background = assets.splat->subset(idx);
     if (scene.output.ply && !scene.splat.static_every_frame && background.count > 0)
       write_gaussian_ply((out / "ply" / "static.ply").string(), background);
@@ -101,6 +102,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   };
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
+  for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   if (options.progress)
     *options.progress << "splatsim: " << scene.path << ": " << r.particles << " particles, " << frames
                       << " frames, backend " << exec_space_name() << "\n";

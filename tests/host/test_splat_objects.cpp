@@ -2,6 +2,7 @@
 // driven by the velocity field, SH and covariance turned with the material, ghosts never exported.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -229,4 +230,36 @@ TEST(SplatObjects, MissingSplatAndEmptySelectionAreBadInput) {
     EXPECT_EQ(e.key(), "object[0].select");
     EXPECT_NE(std::string(e.what()).find("selects no Gaussians"), std::string::npos);
   }
+}
+
+TEST(SplatObjects, BadGaussiansAreSkippedRepairedOrClampedAndCounted) {
+  GaussianCloud c = read_gaussian_ply(kShared + "/data/gs/gshairlod_donut_fused.ply");
+  // Three Gaussians of the selected (x > 0) half go bad in three ways.
+  std::vector<size_t> right;
+  for (size_t g = 0; g < c.count && right.size() < 3; ++g)
+    if (c.xyz[g * 3] > 0.02f) right.push_back(g);
+  c.xyz[right[0] * 3 + 1] = std::nanf("");
+  for (int a = 0; a < 4; ++a) c.rot[right[1] * 4 + a] = 0.0f;
+  c.scale[right[2] * 3] = 40.0f;  // exp(40) m
+  const fs::path bad = fs::temp_directory_path() / "splatsim_bad_donut.ply";
+  write_gaussian_ply(bad.string(), c);
+  std::string text = donut_scene("");
+  const std::string good = kShared + "/data/gs/gshairlod_donut_fused.ply";
+  text.replace(text.find(good), good.size(), bad.string());
+  SplatSetup s(text);
+  EXPECT_EQ(s.assets.health.non_finite, 1u);
+  EXPECT_EQ(s.assets.health.zero_rotation, 1u);
+  EXPECT_EQ(s.assets.health.absurd_scale, 1u);
+  EXPECT_EQ(s.assets.warnings.size(), 3u);
+  const auto& sel = s.assets.object_gaussians[0];
+  EXPECT_EQ(std::count(sel.begin(), sel.end(), std::uint32_t(right[0])), 0);  // skipped
+  EXPECT_EQ(std::count(sel.begin(), sel.end(), std::uint32_t(right[1])), 1);  // repaired, kept
+  EXPECT_LE(s.assets.splat->scale[right[2] * 3], std::log(0.6f));             // clamped to the domain diagonal
+  EXPECT_EQ(sel.size() + s.assets.static_count() + 1, c.count);
+  // The simulation runs on the repaired data and exports finite Gaussians only.
+  s.world->advance_to(0.01);
+  const GaussianCloud out = s.world->gaussians();
+  for (float v : out.scale) ASSERT_TRUE(std::isfinite(v));
+  for (float v : out.xyz) ASSERT_TRUE(std::isfinite(v));
+  fs::remove(bad);
 }
