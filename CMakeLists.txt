@@ -35,6 +35,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(assimp REQUIRED)
 
 # Header-only device code: backends/ (what changes with the build) and kernels/.
 add_library(splatsim_kernels INTERFACE)
