@@ -51,9 +51,46 @@ SplatHealth sanitize(GaussianCloud& c, std::vector<std::uint8_t>& skipped, doubl
 }
 }  // namespace
 
+std::shared_ptr<const LoadedMesh> load_placed_mesh(const Shape& shape, const SourceLoc& loc, const std::string& key) {
+  const std::array<double, 9> R = euler_xyz_deg_to_matrix(shape.rotation_deg);
+  MeshTransform tr;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) tr.matrix[size_t(i * 4 + j)] = R[size_t(i * 3 + j)] * shape.scale;
+  auto m = std::make_shared<LoadedMesh>();
+  try {
+    *m = load_mesh(shape.file, tr);
+  } catch (const InputError& e) {
+    throw SceneError(loc, key + ".file", e.what());
+  }
+  const Aabb b = mesh_bounds(m->mesh);
+  for (auto& v : m->mesh.vertices)
+    for (int a = 0; a < 3; ++a) v[a] += shape.center[a] - 0.5 * (b.lo[a] + b.hi[a]);
+  return m;
+}
+
+namespace {
+void load_meshes(const Scene& scene, Assets& a) {
+  a.object_meshes.resize(scene.objects.size());
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const ObjectSpec& o = scene.objects[i];
+    if (o.from_splat || o.shape.kind != ShapeKind::Mesh) continue;
+    const std::string key = "object[" + std::to_string(i) + "]";
+    a.object_meshes[i] = load_placed_mesh(o.shape, o.loc, key);
+    const Aabb b = mesh_bounds(a.object_meshes[i]->mesh);
+    if (!Aabb{scene.domain.min, scene.domain.max}.contains(b))
+      throw SceneError(o.loc, key + ".center", "the placed mesh is not inside the domain");
+  }
+  a.collider_meshes.resize(scene.colliders.size());
+  for (std::size_t i = 0; i < scene.colliders.size(); ++i)
+    if (scene.colliders[i].shape.kind == ShapeKind::Mesh)
+      a.collider_meshes[i] = load_placed_mesh(scene.colliders[i].shape, scene.colliders[i].loc, "collider[" + std::to_string(i) + "]");
+}
+}  // namespace
+
 Assets load_assets(const Scene& scene) {
   Assets a;
   a.object_gaussians.resize(scene.objects.size());
+  load_meshes(scene, a);
   if (scene.splat.file.empty()) return a;
   auto cloud_rw = std::make_shared<GaussianCloud>();
   try {

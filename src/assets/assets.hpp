@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "assets/mesh.hpp"
 #include "io/gaussian_cloud.hpp"
 #include "scene/scene.hpp"
 
@@ -25,9 +26,14 @@ struct Assets {
   std::vector<std::uint8_t> skipped;                          // per splat Gaussian: 1 if unusable (non-finite)
   SplatHealth health;
   std::vector<std::string> warnings;                          // for the user (stderr)
+  std::vector<std::shared_ptr<const LoadedMesh>> object_meshes;    // per object: placed mesh (shape = mesh)
+  std::vector<std::shared_ptr<const LoadedMesh>> collider_meshes;  // per collider: placed mesh (shape = mesh)
   std::size_t static_count() const;                           // usable Gaussians no object took
 };
 
 Assets load_assets(const Scene& scene);
+
+// A mesh file scaled, rotated (extrinsic x-y-z degrees) and moved so its bounding-box centre is at `shape.center`.
+std::shared_ptr<const LoadedMesh> load_placed_mesh(const Shape& shape, const SourceLoc& loc, const std::string& key);
 
 }  // namespace splatsim

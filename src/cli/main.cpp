@@ -1,4 +1,5 @@
 // splatsim command line: run, plan, info. Exit codes: 0 ok, 2 bad input, 3 numerical failure.
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -8,6 +9,7 @@
 #include "common/errors.hpp"
 #include "io/ply_gaussians.hpp"
 #include "io/ply_info.hpp"
+#include "assets/mesh_info.hpp"
 #include "assets/assets.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
@@ -41,12 +43,23 @@ int cmd_plan(const std::string& scene_path, bool json) {
   return kExitOk;
 }
 
+// A .ply is a 3DGS splat when it has the Gaussian properties, else a triangle mesh.
 int cmd_info(const std::string& path, bool json) {
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
-  const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext != ".ply" && ext != ".PLY") throw InputError(path + ": unsupported file kind '" + ext + "' (supported: .ply)");
-  const PlyInfo info = ply_info(read_gaussian_ply(path));
-  std::cout << (json ? ply_info_json(info) : format_ply_info(info)) << "\n";
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".ply") {
+    try {
+      const PlyInfo info = ply_info(read_gaussian_ply(path));
+      std::cout << (json ? ply_info_json(info) : format_ply_info(info)) << "\n";
+      return kExitOk;
+    } catch (const InputError&) {
+      // not a splat: try it as a mesh below
+    }
+  }
+  if (!looks_like_mesh_path(path)) throw InputError(path + ": unsupported file kind '" + ext + "' (splat .ply, or a mesh: .obj .stl .ply .gltf .glb .dae)");
+  const MeshInfo info = mesh_info(path);
+  std::cout << (json ? mesh_info_json(info) : format_mesh_info(info)) << "\n";
   return kExitOk;
 }
 }  // namespace
@@ -66,7 +79,7 @@ int main(int argc, char** argv) {
   plan->add_option("scene", scene_path, "Scene file (.toml)")->required();
   plan->add_flag("--json", json, "Machine-readable output");
 
-  CLI::App* info = app.add_subcommand("info", "Describe a file (3DGS .ply: count, SH degree, bounds)");
+  CLI::App* info = app.add_subcommand("info", "Describe a file: a 3DGS .ply (count, SH degree, bounds) or a mesh (faces, watertight, volume)");
   info->add_option("file", file, "File to describe")->required();
   info->add_flag("--json", json, "Machine-readable output");
 
@@ -78,6 +91,8 @@ int main(int argc, char** argv) {
   }
 
   // Kokkos is initialised only after the command line is valid; --help needs no device.
+  // Unbound OpenMP threads unless the user says otherwise (silences Kokkos' binding warning).
+  setenv("OMP_PROC_BIND", "false", 0);
   Kokkos::ScopeGuard kokkos(argc, argv);
   try {
     if (*run) return cmd_run(scene_path, out_dir, quiet);

@@ -268,16 +268,28 @@ bool valid_name(const std::string& s) {
   });
 }
 
+// A path relative to the scene file's directory, so a scene runs from any working directory.
+std::string resolve_path(const std::string& scene_path, const std::string& file) {
+  const std::filesystem::path fp(file);
+  return fp.is_absolute() ? file : (std::filesystem::path(scene_path).parent_path() / fp).lexically_normal().string();
+}
+
+void parse_mesh_keys(const Table& t, Shape& s) {
+  s.file = resolve_path(t.file(), t.required_string("file"));
+  s.scale = positive(t, "scale", t.number("scale", 1.0));
+  s.rotation_deg = t.vec3("rotation").value_or(s.rotation_deg);
+}
+
 void parse_shape(const Table& t, Shape& s) {
   t.required("shape");
-  s.kind = ShapeKind(*t.choice("shape", {"box", "sphere", "cylinder"}));
-  const char* shape_name[] = {"box", "sphere", "cylinder"};
+  s.kind = ShapeKind(*t.choice("shape", {"box", "sphere", "cylinder", "mesh"}));
+  const char* shape_name[] = {"box", "sphere", "cylinder", "mesh"};
   const char* name = shape_name[int(s.kind)];
   // Which of the shape keys this shape takes.
   const std::vector<std::vector<const char*>> takes = {
-      {"size"}, {"radius"}, {"radius", "height", "axis"}};
+      {"size"}, {"radius"}, {"radius", "height", "axis"}, {"file", "scale", "rotation"}};
   const auto& mine = takes[int(s.kind)];
-  for (const char* k : {"size", "radius", "height", "axis"}) {
+  for (const char* k : {"size", "radius", "height", "axis", "file", "scale", "rotation"}) {
     const bool belongs = std::any_of(mine.begin(), mine.end(),
                                      [&](const char* m) { return std::string_view(k) == m; });
     if (t.has(k) && !belongs)
@@ -298,7 +310,68 @@ void parse_shape(const Table& t, Shape& s) {
     case ShapeKind::Sphere:
       s.radius = positive(t, "radius", t.required_number("radius"));
       break;
+    case ShapeKind::Mesh:
+      parse_mesh_keys(t, s);  // centre: where the mesh's bounding-box centre is placed
+      break;
+    default:
+      break;
   }
+}
+
+ColliderSpec parse_collider(const Table& t) {
+  t.allow_only({"name", "shape", "center", "size", "radius", "height", "normal", "file", "scale", "rotation",
+                "boundary", "friction", "resolution"});
+  ColliderSpec c;
+  c.loc = t.loc();
+  c.name = t.required_string("name");
+  t.required("shape");
+  const int kind = *t.choice("shape", {"mesh", "plane", "box", "sphere", "cylinder", "capsule"});
+  const ShapeKind kinds[] = {ShapeKind::Mesh, ShapeKind::Plane, ShapeKind::Box, ShapeKind::Sphere, ShapeKind::Cylinder, ShapeKind::Capsule};
+  Shape& s = c.shape;
+  s.kind = kinds[kind];
+  const std::vector<std::vector<const char*>> takes = {{"file", "scale"}, {"normal"}, {"size"}, {"radius"},
+                                                       {"radius", "height"}, {"radius", "height"}};
+  for (const char* k : {"size", "radius", "height", "normal", "file", "scale"}) {
+    const auto& mine = takes[size_t(kind)];
+    if (t.has(k) && std::none_of(mine.begin(), mine.end(), [&](const char* m) { return std::string_view(k) == m; }))
+      t.fail(k, std::string("not allowed for collider shape \"") + *t.string("shape") + "\" (it takes: " + join(mine) + ")");
+  }
+  s.center = t.required_vec3("center");
+  s.rotation_deg = t.vec3("rotation").value_or(s.rotation_deg);
+  switch (s.kind) {
+    case ShapeKind::Mesh:
+      s.file = resolve_path(t.file(), t.required_string("file"));
+      s.scale = positive(t, "scale", t.number("scale", 1.0));
+      break;
+    case ShapeKind::Plane: {
+      s.normal = t.vec3("normal").value_or(s.normal);
+      const double n = std::sqrt(s.normal[0] * s.normal[0] + s.normal[1] * s.normal[1] + s.normal[2] * s.normal[2]);
+      t.check(n > 0, "normal", "must not be the zero vector");
+      for (double& v : s.normal) v /= n;
+      break;
+    }
+    case ShapeKind::Box:
+      s.size = t.required_vec3("size");
+      for (double e : s.size) t.check(e > 0, "size", "every edge must be > 0, got " + fmt(e));
+      break;
+    case ShapeKind::Sphere:
+      s.radius = positive(t, "radius", t.required_number("radius"));
+      break;
+    default:  // cylinder, capsule: along the body z axis
+      s.radius = positive(t, "radius", t.required_number("radius"));
+      s.height = positive(t, "height", t.required_number("height"));
+      break;
+  }
+  if (auto b = t.choice("boundary", {"sticky", "slip", "friction"})) c.boundary = WallKind(*b);
+  if (t.has("friction")) {
+    t.check(c.boundary == WallKind::Friction, "friction", "only allowed when boundary = \"friction\"");
+    c.friction = *t.number("friction");
+    t.check(c.friction >= 0, "friction", "must be >= 0, got " + fmt(c.friction));
+  }
+  const std::int64_t res = t.integer("resolution").value_or(64);
+  t.check(res >= 8 && res <= 512, "resolution", "must be an integer in [8, 512], got " + std::to_string(res));
+  c.resolution = static_cast<int>(res);
+  return c;
 }
 
 // One [object.select] region: a primitive of the selection vocabulary.
@@ -359,7 +432,7 @@ void parse_fill(const Table& t, FillSpec& f, double sample_spacing) {
 }
 
 ObjectSpec parse_object(const Table& t) {
-  t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis", "select", "fill",
+  t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis", "file", "scale", "rotation", "select", "fill",
                 "velocity", "color", "opacity", "sample_spacing", "seed", "material"});
   ObjectSpec o;
   o.loc = t.loc();
@@ -369,7 +442,7 @@ ObjectSpec parse_object(const Table& t) {
   o.solver = t.string("solver").value_or(o.solver);
   o.solver_loc = t.loc("solver");
   if (t.has("select")) {
-    for (const char* k : {"shape", "center", "size", "radius", "height", "axis"})
+    for (const char* k : {"shape", "center", "size", "radius", "height", "axis", "file", "scale", "rotation"})
       if (t.has(k)) t.fail(k, "not allowed with `select` (an object is either a shape or a selection of the splat)");
     o.from_splat = true;
     o.select_loc = t.loc("select");
@@ -444,6 +517,8 @@ bool Shape::contains(const Vec3d& p) const {
       const int u = (axis + 1) % 3, v = (axis + 2) % 3;
       return std::abs(d[axis]) <= 0.5 * height && d[u] * d[u] + d[v] * d[v] <= radius * radius;
     }
+    default:  // meshes and colliders are answered by their signed distance fields
+      break;
   }
   return false;
 }
@@ -466,6 +541,7 @@ double Shape::volume() const {
     case ShapeKind::Box: return size[0] * size[1] * size[2];
     case ShapeKind::Sphere: return 4.0 / 3.0 * kPi * radius * radius * radius;
     case ShapeKind::Cylinder: return kPi * radius * radius * height;
+    default: break;  // a mesh's volume comes from the mesh (divergence theorem)
   }
   return 0;
 }
@@ -485,7 +561,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
   Scene s;
   s.path = path;
   const Table root(doc, "", path);
-  root.allow_only({"simulation", "domain", "mpm", "output", "splat", "object"});
+  root.allow_only({"simulation", "domain", "mpm", "output", "splat", "object", "collider"});
   if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
   if (auto t = root.table("domain")) parse_domain(*t, s.domain);
   const auto mpm = root.table("mpm");
@@ -504,9 +580,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
     s.splat.loc = t->loc("file");
     const std::string file = t->required_string("file");
     t->check(!file.empty(), "file", "must name a .ply file");
-    // Relative to the scene file's directory, so a scene runs from any working directory.
-    const std::filesystem::path fp(file);
-    s.splat.file = fp.is_absolute() ? file : (std::filesystem::path(path).parent_path() / fp).lexically_normal().string();
+    s.splat.file = resolve_path(path, file);
     s.splat.static_every_frame = t->choice("static", {"once", "every_frame"}).value_or(0) == 1;
   }
 
@@ -529,11 +603,22 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
                                std::to_string(it->second) + ")");
     if (o.from_splat) {
       t.check(!s.splat.file.empty(), "select", "needs a [splat] table naming the splat file to select from");
+    } else if (o.shape.kind == ShapeKind::Mesh) {
+      // a mesh's extent is known once it is loaded: load_assets checks it against the domain
     } else {
       const std::string side = sticks_out(domain, o.shape.bounds());
       t.check(side.empty(), "center", "object is not inside the domain: it sticks out on the " + side);
     }
     s.objects.push_back(std::move(o));
+  }
+  if (const toml::node* cols = doc.get("collider")) {
+    if (!cols->is_array_of_tables())
+      root.fail("collider", std::string("expected an array of tables ([[collider]]), got ") + type_name(*cols));
+    const toml::array& ca = *cols->as_array();
+    for (std::size_t i = 0; i < ca.size(); ++i) {
+      const Table t(*ca.get(i)->as_table(), "collider[" + std::to_string(i) + "]", path);
+      s.colliders.push_back(parse_collider(t));
+    }
   }
   return s;
 }

@@ -32,7 +32,7 @@ class SceneError : public InputError {
   std::string key_;
 };
 
-enum class ShapeKind { Box, Sphere, Cylinder };
+enum class ShapeKind { Box, Sphere, Cylinder, Mesh, Plane, Capsule };
 
 struct Shape {
   ShapeKind kind = ShapeKind::Box;
@@ -41,6 +41,11 @@ struct Shape {
   double radius = 0;           // sphere, cylinder; m
   double height = 0;           // cylinder length along `axis`, m
   int axis = 2;                // cylinder axis: 0 = x, 1 = y, 2 = z
+  std::string file;            // mesh: triangle mesh file (resolved against the scene's directory)
+  double scale = 1;            // mesh: uniform scale of the file's coordinates to m
+  Vec3d rotation_deg{0, 0, 0}; // mesh and colliders: extrinsic x-y-z Euler angles, degrees
+  Vec3d normal{0, 0, 1};       // plane collider: outward unit normal
+  // Box, sphere, cylinder only (meshes are measured from their file):
   bool contains(const Vec3d& p) const;
   Aabb bounds() const;
   double volume() const;       // m^3
@@ -112,6 +117,16 @@ struct OutputSpec {
   int every = 1;                  // write every n-th frame
 };
 
+// A static boundary for MPM: its signed distance field acts on grid nodes like a domain wall.
+struct ColliderSpec {
+  std::string name;
+  Shape shape;                    // Mesh, Plane, Box, Sphere, Cylinder or Capsule (axis: body z)
+  WallKind boundary = WallKind::Slip;
+  double friction = 0;
+  int resolution = 64;            // mesh SDF: cells along the longest side of the mesh
+  SourceLoc loc;
+};
+
 struct SplatSpec {
   std::string file;               // the 3DGS .ply (resolved against the scene file's directory); empty: none
   bool static_every_frame = false;  // Gaussians no object takes: written once (static.ply) or every frame
@@ -126,6 +141,7 @@ struct Scene {
   OutputSpec output;
   SplatSpec splat;
   std::vector<ObjectSpec> objects;
+  std::vector<ColliderSpec> colliders;
 };
 
 // Parses and validates; throws SceneError (file, line, key) on any bad input.

@@ -6,6 +6,7 @@
 #include "common/errors.hpp"
 #include "backends/exec_space.hpp"
 #include "kernels/sampling/poisson_disk.hpp"
+#include "solvers/mpm/mpm_colliders.hpp"
 #include "splat/fill.hpp"
 
 namespace splatsim {
@@ -53,11 +54,51 @@ MpmObjectInit sample_shape(const Scene& scene, int id) {
       init.particles = sample_region(
           box, r, o.seed, sampling::CylinderRegion<double>{{s.center[0], s.center[1], s.center[2]}, s.radius, s.height, s.axis});
       break;
+    default:
+      break;
   }
   if (init.particles.empty())
     throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " +
                      std::to_string(scene.mpm.cell_size) + " m: no particle fits inside it");
   init.particle_volume = s.volume() / static_cast<double>(init.particles.size());
+  return init;
+}
+
+// Inside a signed distance field (a mesh object's baked SDF), for the Poisson-disk sampler.
+struct SdfInside {
+  geometry::SdfSampler<Real, Device> sdf;
+  KOKKOS_INLINE_FUNCTION bool operator()(double x, double y, double z) const {
+    const Real p[3] = {Real(x), Real(y), Real(z)};
+    return sdf.distance(p) < Real(0);
+  }
+};
+
+// A mesh made of material: particles where its SDF is negative; V_total from the MPM cells
+// whose centres are inside (as for splats), so the volume follows the sampled region.
+MpmObjectInit sample_mesh(const Scene& scene, const Assets& assets, int id) {
+  const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
+  const LoadedMesh& mesh = *assets.object_meshes[static_cast<size_t>(id)];
+  const double dx = scene.mpm.cell_size;
+  const SdfInside inside{make_shape_sdf(o.shape, &mesh, 0, 0.5 * dx)};
+  const Aabb box = mesh_bounds(mesh.mesh);
+  MpmObjectInit init;
+  init.scene_index = id;
+  init.particles = sample_region(box, o.sample_spacing * dx, o.seed, inside);
+  if (init.particles.empty())
+    throw InputError("object '" + o.name + "': no particle fits inside the mesh " + o.shape.file);
+  long n[3];
+  for (int a = 0; a < 3; ++a) n[a] = std::max(1L, static_cast<long>(std::ceil((box.hi[a] - box.lo[a]) / dx)));
+  long cells = 0;
+  const double lo0 = box.lo[0], lo1 = box.lo[1], lo2 = box.lo[2];
+  const long n1 = n[1], n2 = n[2];
+  Kokkos::parallel_reduce(
+      "splatsim::mpm::mesh_inside_cells", Kokkos::RangePolicy<ExecSpace>(0, n[0] * n[1] * n[2]),
+      KOKKOS_LAMBDA(const long c, long& sum) {
+        const long i = c / (n1 * n2), j = (c / n2) % n1, k = c % n2;
+        sum += inside(lo0 + (double(i) + 0.5) * dx, lo1 + (double(j) + 0.5) * dx, lo2 + (double(k) + 0.5) * dx) ? 1 : 0;
+      },
+      cells);
+  init.particle_volume = double(cells) * dx * dx * dx / static_cast<double>(init.particles.size());
   return init;
 }
 
@@ -95,6 +136,9 @@ std::vector<MpmObjectInit> prepare_mpm_objects(const Scene& scene, const Assets&
   for (int id : ids) {
     if (scene.objects[static_cast<size_t>(id)].from_splat) {
       out.push_back(fill_splat_object(scene, assets, id));
+    } else if (scene.objects[static_cast<size_t>(id)].shape.kind == ShapeKind::Mesh) {
+      out.push_back(sample_mesh(scene, assets, id));
+      sort_into_cells(out.back().particles, scene);
     } else {
       out.push_back(sample_shape(scene, id));
       sort_into_cells(out.back().particles, scene);

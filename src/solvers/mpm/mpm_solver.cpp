@@ -9,6 +9,7 @@
 #include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
+#include "kernels/mpm/sdf_collider.hpp"
 #include "kernels/splat/drive_gaussians.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
 #include "solvers/registry.hpp"
@@ -60,6 +61,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
   const Vec3d& g = scene.sim.gravity;
   if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
   effects.push_back(std::string("walls:") + wall_name(scene.domain.boundary));
+  if (!scene.colliders.empty()) effects.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
   return effects;
 }
 
@@ -185,6 +187,7 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   Kokkos::deep_copy(particles_.lambda, hla);
   Kokkos::deep_copy(particles_.object, hobj);  // C is zero-initialised by its constructor
 
+  colliders_ = make_mpm_colliders(scene, assets);
   grid_ = Grid("splatsim::mpm::grid", static_cast<size_t>(geom_.nodes()));
   scatter_ = GridScatter(grid_);
   double max_v2 = 0;  // initial velocities set the first CFL step
@@ -241,6 +244,9 @@ void MpmSolver::advance_pre_coupling(double dt_in) {
   ksv::contribute(grid_, scatter_);
   lap(times_.p2g, t);
   mpm::grid_update(exec, grid_, geom_, dt, gravity_);
+  // Colliders act on nodes within half a cell of their surface, so particles cannot tunnel in.
+  for (const MpmCollider& c : colliders_)
+    mpm::apply_sdf_collider(exec, grid_, geom_, c.sdf, c.wall, c.friction, Real(0.5) * geom_.dx);
   lap(times_.grid, t);
 }
 

@@ -9,6 +9,7 @@
 #include "kernels/mpm/state.hpp"
 #include "kernels/mpm/tracers.hpp"
 #include "scene/scene.hpp"
+#include "solvers/mpm/mpm_colliders.hpp"
 #include "solvers/mpm/mpm_setup.hpp"
 #include "solvers/solver.hpp"
 
@@ -70,6 +71,7 @@ class MpmSolver final : public Solver {
   Grid grid_;
   GridScatter scatter_;
   std::vector<ObjectRange> objects_;
+  std::vector<MpmCollider> colliders_;  // static SDF boundaries (none: no collider kernel runs)
   std::vector<std::uint8_t> ghost_;  // host, per particle: never exported (empty: no ghosts)
   // Driven splat Gaussians (allocated only when an object selects from a splat).
   mpm::Tracers<Real, Device> tracers_;
