@@ -114,8 +114,24 @@ TEST(SplatObjects, GhostsAreSimulatedButNeverExported) {
   SplatSetup plain(donut_scene("interior_gaussians = true"));
   const size_t real_particles = plain.mpm().particle_count();
   EXPECT_GT(simulated, real_particles + 1000) << "ghosts were added";
-  // exported: the original Gaussians plus one per real (non-ghost) particle
+  // exported: one per real (non-ghost) particle, then the original Gaussians
   EXPECT_EQ(c.count, s.assets.object_gaussians[0].size() + real_particles);
+  // Interior Gaussians take the colour and opacity of the nearest original Gaussian.
+  const GaussianCloud& src = *s.assets.splat;
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.mpm().particles().x);
+  size_t checked = 0;
+  for (size_t i = 0; i < real_particles && checked < 200; i += 97, ++checked) {
+    double best = 1e300;
+    size_t nearest = 0;
+    for (std::uint32_t g : s.assets.object_gaussians[0]) {
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a) d2 += std::pow(double(src.xyz[g * 3 + a]) - double(c.xyz[i * 3 + a]), 2);
+      if (d2 < best) best = d2, nearest = g;
+    }
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(c.f_dc[i * 3 + a], src.f_dc[nearest * 3 + a]) << "particle " << i;
+    ASSERT_EQ(c.opacity[i], src.opacity[nearest]);
+  }
+  EXPECT_GT(checked, 20u);
 }
 
 TEST(SplatObjects, RigidRotationTurnsCovarianceAndShOfEveryGaussian) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "common/errors.hpp"
 #include "backends/exec_space.hpp"
@@ -62,6 +63,38 @@ MpmObjectInit sample_shape(const Scene& scene, int id) {
                      std::to_string(scene.mpm.cell_size) + " m: no particle fits inside it");
   init.particle_volume = s.volume() / static_cast<double>(init.particles.size());
   return init;
+}
+
+// For each point, the index (into `cloud`) of the nearest of the `candidates`' centres,
+// found on a hash grid of cell h by growing shells until no closer centre can exist.
+std::vector<std::uint32_t> nearest_gaussians(const GaussianCloud& cloud, const std::vector<std::uint32_t>& candidates,
+                                             const std::vector<Vec3d>& points, double h) {
+  std::map<std::array<long, 3>, std::vector<std::uint32_t>> cells;
+  auto key = [&](double x, double y, double z) {
+    return std::array<long, 3>{long(std::floor(x / h)), long(std::floor(y / h)), long(std::floor(z / h))};
+  };
+  for (std::uint32_t g : candidates) cells[key(cloud.xyz[g * 3], cloud.xyz[g * 3 + 1], cloud.xyz[g * 3 + 2])].push_back(g);
+  std::vector<std::uint32_t> out(points.size(), candidates.front());
+  for (size_t p = 0; p < points.size(); ++p) {
+    const std::array<long, 3> c = key(points[p][0], points[p][1], points[p][2]);
+    double best = 1e300;
+    for (long ring = 0; ring < 64; ++ring) {
+      for (long i = -ring; i <= ring; ++i)
+        for (long j = -ring; j <= ring; ++j)
+          for (long k = -ring; k <= ring; ++k) {
+            if (std::max({std::labs(i), std::labs(j), std::labs(k)}) != ring) continue;  // the shell only
+            auto it = cells.find({c[0] + i, c[1] + j, c[2] + k});
+            if (it == cells.end()) continue;
+            for (std::uint32_t g : it->second) {
+              double d2 = 0;
+              for (int a = 0; a < 3; ++a) d2 += std::pow(double(cloud.xyz[g * 3 + a]) - points[p][a], 2);
+              if (d2 < best) best = d2, out[p] = g;
+            }
+          }
+      if (best <= std::pow(double(ring) * h, 2)) break;  // nothing in a further shell can be closer
+    }
+  }
+  return out;
 }
 
 // Inside a signed distance field (a mesh object's baked SDF), for the Poisson-disk sampler.
@@ -127,6 +160,8 @@ MpmObjectInit fill_splat_object(const Scene& scene, const Assets& assets, int id
   init.particle_volume = r.particle_volume;
   init.export_particles = o.fill.interior_gaussians;
   init.gaussians = assets.object_gaussians[static_cast<size_t>(id)];
+  if (init.export_particles)  // interior Gaussians take the colour of the nearest original one
+    init.colour_source = nearest_gaussians(*assets.splat, init.gaussians, init.particles, dx);
   return init;
 }
 }  // namespace

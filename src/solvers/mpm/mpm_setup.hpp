@@ -17,6 +17,7 @@ struct MpmObjectInit {
   double particle_volume = 0;         // V0 = V_total / N_total, m^3
   bool export_particles = true;       // particles appear as Gaussians in the output
   std::vector<std::uint32_t> gaussians;  // splat Gaussians this object drives (tracers)
+  std::vector<std::uint32_t> colour_source;  // exported particles: the nearest splat Gaussian (empty: object colour)
 };
 
 // Particles for each object in `ids`, sorted into grid-cell order for locality.

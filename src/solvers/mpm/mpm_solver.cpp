@@ -94,6 +94,8 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     any_ghost = any_ghost || !init.ghost.empty();
   }
   if (any_ghost) ghost_.reserve(total);
+  bool any_colour_source = false;
+  for (const MpmObjectInit& init : inits) any_colour_source = any_colour_source || !init.colour_source.empty();
 
   const int n = static_cast<int>(total);
   particles_.x = decltype(particles_.x)("splatsim::mpm::x", n);
@@ -142,14 +144,17 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     range.end = p;
     if (any_ghost)
       for (size_t q = 0; q < inits[k].particles.size(); ++q) ghost_.push_back(inits[k].ghost.empty() ? 0 : inits[k].ghost[q]);
+    if (any_colour_source)
+      for (size_t q = 0; q < inits[k].particles.size(); ++q)
+        colour_source_.push_back(inits[k].colour_source.empty() ? UINT32_MAX : inits[k].colour_source[q]);
     range.tracer_begin = static_cast<int>(tracer_source_.size());
     tracer_source_.insert(tracer_source_.end(), inits[k].gaussians.begin(), inits[k].gaussians.end());
     range.tracer_end = static_cast<int>(tracer_source_.size());
     objects_.push_back(range);
   }
+  if (total_tracers > 0 || any_colour_source) splat_ = assets.splat;
   if (total_tracers > 0) {
     // The original Gaussians, with their rest shape and colour, ride the velocity field.
-    splat_ = assets.splat;
     const GaussianCloud& c = *splat_;
     const int nt = static_cast<int>(total_tracers), K = c.rest_per_gaussian();
     tracers_.x = decltype(tracers_.x)("splatsim::mpm::tracer_x", nt);
@@ -334,6 +339,11 @@ void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
       }
       for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(p, c);
       cloud.opacity[g] = logit;
+      const std::uint32_t src = colour_source_.empty() ? UINT32_MAX : colour_source_[static_cast<size_t>(p)];
+      if (src != UINT32_MAX) {  // the nearest original Gaussian's colour and opacity (view-independent part)
+        for (int a = 0; a < 3; ++a) cloud.f_dc[g * 3 + a] = splat_->f_dc[size_t(src) * 3 + a];
+        cloud.opacity[g] = splat_->opacity[src];
+      }
       ++g;
     }
   }

@@ -73,6 +73,7 @@ class MpmSolver final : public Solver {
   std::vector<ObjectRange> objects_;
   std::vector<MpmCollider> colliders_;  // static SDF boundaries (none: no collider kernel runs)
   std::vector<std::uint8_t> ghost_;  // host, per particle: never exported (empty: no ghosts)
+  std::vector<std::uint32_t> colour_source_;  // host, per particle: splat Gaussian giving its colour (empty: none)
   // Driven splat Gaussians (allocated only when an object selects from a splat).
   mpm::Tracers<Real, Device> tracers_;
   std::shared_ptr<const GaussianCloud> splat_;
