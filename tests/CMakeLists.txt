@@ -69,3 +69,12 @@ endif()
 # with ../shared/data/gs and fails on any finding (77 = skipped: no clang, outside CI only).
 add_test(NAME fuzz_ply_reader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_ply_reader PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+# MuJoCo 2.2.2 (Debian libmujoco-dev) as the reference for the rigid-body dynamics; linked to
+# test_rigid_mujoco only.
+if(TARGET test_rigid_mujoco)
+  find_path(SPLATSIM_MUJOCO_INCLUDE mujoco/mujoco.h REQUIRED)
+  find_library(SPLATSIM_MUJOCO_LIB mujoco REQUIRED)
+  target_include_directories(test_rigid_mujoco PRIVATE ${SPLATSIM_MUJOCO_INCLUDE})
+  target_link_libraries(test_rigid_mujoco PRIVATE ${SPLATSIM_MUJOCO_LIB})
+endif()

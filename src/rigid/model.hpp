@@ -1,0 +1,114 @@
+#pragma once
+// Articulated rigid-body model in reduced coordinates (SPEC §5.1), MuJoCo's conventions:
+//  - links are in topological order (parent index < own index, -1 = world);
+//  - one joint per link; a file body with k > 1 joints becomes a chain of k links, the first
+//    k-1 massless with an identity pose, the last carrying the body's inertia (same frames as
+//    MuJoCo's sequential joint composition); a body without joints is one Fixed link;
+//  - hinge/slide: qpos 1, dof 1 (angle or displacement minus `ref`);
+//    ball: qpos = quat (w x y z), dofs = angular velocity in the link (body) frame;
+//    free: qpos = position (3, parent = world frame) + quat (w x y z), dofs = linear velocity
+//    of the body origin in the world frame (3) + angular velocity in the body frame (3);
+//  - link frame = body frame after its joint; pose in parent = (pos, quat) applied before the
+//    joint; joint anchor `jpos` and `axis` are in the link frame.
+// Link is trivially copyable (names live beside it) so it can be mirrored into a Kokkos View.
+#include <string>
+#include <vector>
+
+#include "kernels/math/small_matrix.hpp"
+
+namespace splatsim::rigid {
+
+using V3 = Vec3<double>;
+using M3 = Mat3<double>;
+
+enum class JointType : int { Fixed = 0, Hinge = 1, Slide = 2, Ball = 3, Free = 4 };
+
+constexpr int kMaxDofPerLink = 6;
+
+KOKKOS_INLINE_FUNCTION constexpr int joint_nq(JointType t) {
+  return t == JointType::Free ? 7 : t == JointType::Ball ? 4 : t == JointType::Fixed ? 0 : 1;
+}
+KOKKOS_INLINE_FUNCTION constexpr int joint_nv(JointType t) {
+  return t == JointType::Free ? 6 : t == JointType::Ball ? 3 : t == JointType::Fixed ? 0 : 1;
+}
+
+struct Link {
+  int parent = -1;  // link index, -1 = world
+  int body = 0;     // index into ArticulationModel::body_names (0 = world)
+  JointType type = JointType::Fixed;
+  // Pose of this link's (pre-joint) frame in the parent link frame.
+  V3 pos{{0, 0, 0}};
+  double quat[4] = {1, 0, 0, 0};  // w x y z
+  // Joint, in the link frame.
+  V3 jpos{{0, 0, 0}};
+  V3 axis{{0, 0, 1}};  // unit (hinge/slide)
+  double ref = 0;      // hinge/slide reference position (MuJoCo qpos0)
+  double armature = 0, damping = 0, stiffness = 0;
+  bool limited = false;
+  double range[2] = {0, 0};  // radians / metres (ball: range[1] = max angle)
+  // Inertia: mass, centre of mass and inertia about the centre of mass, in the link frame.
+  double mass = 0;
+  V3 com{{0, 0, 0}};
+  M3 inertia{};
+  // Addresses in qpos / qvel.
+  int qadr = 0, dadr = 0, nq = 0, nv = 0;
+};
+
+struct Site {
+  std::string name;
+  int body = 0;
+  V3 pos{{0, 0, 0}};
+  double quat[4] = {1, 0, 0, 0};
+};
+
+struct ArticulationModel {
+  std::string name;
+  std::vector<Link> links;
+  std::vector<std::string> link_names;  // joint name (or body name for a Fixed link)
+  std::vector<std::string> body_names;  // body 0 = "world"
+  std::vector<int> body_link;           // last link of each body (-1 for world)
+  std::vector<Site> sites;
+  int nq = 0, nv = 0;
+  std::vector<double> qpos0;  // reference configuration (free joint: the body's file pose)
+  V3 gravity{{0, 0, -9.81}};
+  double timestep = 0.002;
+
+  int nlinks() const { return static_cast<int>(links.size()); }
+  int nbodies() const { return static_cast<int>(body_names.size()); }
+  // Index of the body / link named `n`, or -1.
+  int body_index(const std::string& n) const {
+    for (int i = 0; i < nbodies(); ++i)
+      if (body_names[i] == n) return i;
+    return -1;
+  }
+  int link_index(const std::string& n) const {
+    for (int i = 0; i < nlinks(); ++i)
+      if (link_names[i] == n) return i;
+    return -1;
+  }
+  // Recomputes qadr/dadr/nq/nv and qpos0 size from the joint types (keeps existing qpos0
+  // entries when the size is unchanged).
+  void finalize_addresses() {
+    int q = 0, d = 0;
+    for (auto& l : links) {
+      l.nq = joint_nq(l.type);
+      l.nv = joint_nv(l.type);
+      l.qadr = q;
+      l.dadr = d;
+      q += l.nq;
+      d += l.nv;
+    }
+    nq = q;
+    nv = d;
+    if (static_cast<int>(qpos0.size()) != nq) {
+      qpos0.assign(nq, 0.0);
+      for (auto& l : links) {
+        if (l.type == JointType::Ball) qpos0[l.qadr] = 1;
+        if (l.type == JointType::Free) qpos0[l.qadr + 3] = 1;
+        if (l.type == JointType::Hinge || l.type == JointType::Slide) qpos0[l.qadr] = l.ref;
+      }
+    }
+  }
+};
+
+}  // namespace splatsim::rigid
