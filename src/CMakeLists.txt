@@ -12,3 +12,6 @@ target_compile_definitions(splatsim_core PUBLIC SPLATSIM_VERSION="${PROJECT_VERS
 
 add_executable(splatsim cli/main.cpp)
 target_link_libraries(splatsim PRIVATE splatsim_core CLI11::CLI11)
+# URDF (src/rigid/urdf_loader.cpp): Debian's liburdfdom-dev, CMake config urdfdom.
+find_package(urdfdom CONFIG REQUIRED)
+target_link_libraries(splatsim_core PRIVATE urdfdom::urdfdom_model)
