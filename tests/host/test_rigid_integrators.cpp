@@ -3,6 +3,8 @@
 // and MuJoCo 2.2.2's mj_step trajectories (mjINT_EULER, mjINT_RK4), energy conservation, and
 // stiff-PD stability cases.
 #include <gtest/gtest.h>
+
+#include "support/mujoco_reference.hpp"
 #include <mujoco/mujoco.h>
 
 #include <cmath>
@@ -17,25 +19,11 @@
 #include "rigid/mjcf_loader.hpp"
 
 using namespace splatsim::rigid;
+using splatsim::test::Mj;
 
 namespace {
 
 const std::string kRobots = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/";
-
-struct Mj {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Mj(const std::string& path) {
-    char err[1000] = "";
-    m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
-    if (m) d = mj_makeData(m);
-    EXPECT_NE(m, nullptr) << err;
-  }
-  ~Mj() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-};
 
 std::string write_temp(const std::string& name, const std::string& text) {
   const std::string p = ::testing::TempDir() + "/" + name;

@@ -2,6 +2,8 @@
 // FK body poses (xpos/xquat), M(q) (mj_fullM of qM) and the bias qfrc_bias, at random
 // configurations and velocities, to 1e-9 relative.
 #include <gtest/gtest.h>
+
+#include "support/mujoco_reference.hpp"
 #include <mujoco/mujoco.h>
 
 #include <cmath>
@@ -14,34 +16,12 @@
 #include "rigid/mjcf_loader.hpp"
 
 using namespace splatsim::rigid;
+using splatsim::test::Mj;
+using splatsim::test::rel;
 
 namespace {
 
 const std::string kRobots = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/";
-
-struct Mj {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Mj(const std::string& path) {
-    char err[1000] = "";
-    m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
-    if (m) d = mj_makeData(m);
-    EXPECT_NE(m, nullptr) << err;
-  }
-  ~Mj() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-};
-
-double rel(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += (a[i] - b[i]) * (a[i] - b[i]);
-    den += b[i] * b[i];
-  }
-  return std::sqrt(num) / std::max(std::sqrt(den), 1e-300);
-}
 
 void random_state(const ArticulationModel& m, std::mt19937_64& rng, std::vector<double>& q, std::vector<double>& v) {
   std::uniform_real_distribution<double> u(-1, 1);

@@ -6,6 +6,8 @@
 // iiwa gets <mujoco><compiler meshdir discardvisual/> because MuJoCo strips mesh directories.
 // MuJoCo fuses fixed joints (fusestatic) like this loader, so the inertias compared are the same.
 #include <gtest/gtest.h>
+
+#include "support/mujoco_reference.hpp"
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -26,6 +28,8 @@
 #include "rigid/urdf_loader.hpp"
 
 using namespace splatsim::rigid;
+using splatsim::test::Mj;
+using splatsim::test::rel;
 namespace fs = std::filesystem;
 
 namespace {
@@ -60,30 +64,6 @@ std::string write(const std::string& name, const std::string& text) {
   fs::create_directories(p.parent_path());
   std::ofstream(p) << text;
   return p.string();
-}
-
-struct Mj {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Mj(const std::string& path) {
-    char err[1000] = "";
-    m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
-    if (m) d = mj_makeData(m);
-    EXPECT_NE(m, nullptr) << err;
-  }
-  ~Mj() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-};
-
-double rel(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += (a[i] - b[i]) * (a[i] - b[i]);
-    den += b[i] * b[i];
-  }
-  return std::sqrt(num) / std::max(std::sqrt(den), 1e-300);
 }
 
 void random_state(const ArticulationModel& m, std::mt19937_64& rng, std::vector<double>& q, std::vector<double>& v) {
