@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "backends/exec_space.hpp"
-#include "kernels/geometry/sdf_sampler.hpp"
+#include "geometry/sdf_factory.hpp"
 
 using namespace splatsim;
 using namespace splatsim::geometry;

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "assets/sdf_bake.hpp"
-#include "kernels/geometry/sdf_sampler.hpp"
+#include "geometry/sdf_factory.hpp"
 #include "kernels/mpm/diagnostics.hpp"
 #include "plan/plan.hpp"
 #include "solvers/mpm/mpm_solver.hpp"

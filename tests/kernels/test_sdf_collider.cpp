@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "kernels/geometry/sdf_sampler.hpp"
+#include "geometry/sdf_factory.hpp"
 #include "kernels/mpm/sdf_collider.hpp"
 #include "support/test_space.hpp"
 

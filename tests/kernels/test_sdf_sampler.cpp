@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "kernels/geometry/sdf_sampler.hpp"
+#include "geometry/sdf_factory.hpp"
 #include "support/test_space.hpp"
 
 using namespace splatsim;

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "kernels/splat/sh_rotation.hpp"
+#include "splat/sh_tables.hpp"
 #include "support/test_space.hpp"
 
 namespace {

@@ -4,7 +4,7 @@
 
 #include "assets/assets.hpp"
 #include "backends/exec_space.hpp"
-#include "kernels/geometry/sdf_sampler.hpp"
+#include "geometry/sdf_factory.hpp"
 #include "scene/scene.hpp"
 
 namespace splatsim {

@@ -12,6 +12,7 @@
 #include "kernels/mpm/sdf_collider.hpp"
 #include "kernels/splat/drive_gaussians.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
+#include "splat/sh_tables.hpp"
 #include "solvers/registry.hpp"
 
 namespace splatsim {
