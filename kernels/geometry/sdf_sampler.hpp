@@ -1,7 +1,7 @@
 #pragma once
 // Device-side SDF sampler: one value type answers distance(x) and distance_normal(x, n) in WORLD
 // coordinates for a baked grid (SdfKind::Grid) or an analytic primitive, dispatched by a switch
-// on the kind (no virtual calls, no exceptions, nothing from the standard library in device code). Copy it by value into
+// on the kind (no dynamic dispatch, no exceptions, nothing from the standard library in device code). Copy it by value into
 // kernels.
 //
 // Conventions (see sdf.hpp): negative inside; x_body = R^T (x_world - t); normals are unit, point

@@ -9,7 +9,7 @@
 
 #include "backends/exec_space.hpp"
 #include "common/errors.hpp"
-#include "kernels/sampling/poisson_disk.hpp"
+#include "sampling/poisson_disk.hpp"
 #include "kernels/splat/opacity_field.hpp"
 
 namespace splatsim {

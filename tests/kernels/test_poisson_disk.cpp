@@ -10,7 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "kernels/sampling/poisson_disk.hpp"
+#include "sampling/poisson_disk.hpp"
 #include "support/test_space.hpp"
 
 namespace {

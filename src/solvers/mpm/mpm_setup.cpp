@@ -6,7 +6,7 @@
 
 #include "common/errors.hpp"
 #include "backends/exec_space.hpp"
-#include "kernels/sampling/poisson_disk.hpp"
+#include "sampling/poisson_disk.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
 #include "splat/fill.hpp"
 
