@@ -77,7 +77,7 @@ void load_meshes(const Scene& scene, Assets& a) {
     const std::string key = "object[" + std::to_string(i) + "]";
     a.object_meshes[i] = load_placed_mesh(o.shape, o.loc, key);
     const Aabb b = mesh_bounds(a.object_meshes[i]->mesh);
-    if (!Aabb{scene.domain.min, scene.domain.max}.contains(b))
+    if (o.solver != "rigid" && !Aabb{scene.domain.min, scene.domain.max}.contains(b))  // rigid bodies need no grid
       throw SceneError(o.loc, key + ".center", "the placed mesh is not inside the domain");
   }
   a.collider_meshes.resize(scene.colliders.size());
@@ -125,7 +125,7 @@ Assets load_assets(const Scene& scene) {
       throw SceneError(o.select_loc, key, "selects no Gaussians of " + scene.splat.file +
                                               " (that earlier objects did not take already)");
     for (std::uint32_t g : mine)
-      for (int ax = 0; ax < 3; ++ax) {
+      for (int ax = 0; ax < 3 && o.solver != "rigid"; ++ax) {  // rigid bodies need no grid
         const double x = cloud.xyz[std::size_t(g) * 3 + ax];
         if (x < scene.domain.min[ax] || x > scene.domain.max[ax]) {
           std::ostringstream os;

@@ -26,8 +26,10 @@ int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quie
   const RunResult r = run_scene(scene, opt);
   std::cout << "splatsim: wrote " << r.frames_written << " frames (" << r.substeps << " substeps, " << r.particles
             << " particles, " << r.wall_seconds << " s) to " << std::filesystem::absolute(r.out_dir).string() << "\n"
-            << "  splats: " << r.out_dir << "/ply/frame_*.ply   state: " << r.out_dir << "/state.xdmf (ParaView)   "
-            << "summary: " << r.out_dir << "/summary.json\n";
+            << " ";
+  if (scene.output.ply) std::cout << " splats: " << r.out_dir << "/ply/frame_*.ply  ";
+  if (scene.output.hdf5) std::cout << " state: " << r.out_dir << "/state.xdmf (ParaView)  ";
+  std::cout << " summary: " << r.out_dir << "/summary.json\n";
   return kExitOk;
 }
 

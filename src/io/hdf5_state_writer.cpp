@@ -260,6 +260,14 @@ void Hdf5StateWriter::write_h5(const StateFrame& frame, const std::string& final
                     obj.F.data(), "1", where);
       write_dataset(group.get(), "connectivity", {n}, H5T_STD_I64LE, H5T_NATIVE_INT64,
                     ids.data(), nullptr, where);
+      if (!obj.body_names.empty()) {  // an articulation: which body each row is, and its joint state
+        std::string names;
+        for (const std::string& b : obj.body_names) names += (names.empty() ? "" : ",") + b;
+        write_string_attribute(group.get(), "bodies", names, where);
+        const hsize_t nq = obj.qpos.size(), nv = obj.qvel.size();
+        write_dataset(group.get(), "qpos", {nq}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, obj.qpos.data(), "rad|m", where);
+        write_dataset(group.get(), "qvel", {nv}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, obj.qvel.data(), "rad/s|m/s", where);
+      }
       group.close("closing group /objects/" + obj.name);
     }
     objects.close("closing group /objects");

@@ -12,7 +12,11 @@ struct ObjectState {
   std::size_t count = 0;
   std::vector<double> x;  // count * 3, m
   std::vector<double> v;  // count * 3, m/s
-  std::vector<double> F;  // count * 9, row-major deformation gradient
+  std::vector<double> F;  // count * 9, row-major deformation gradient (rigid bodies: rotation)
+  // Articulations only (empty otherwise): body names (count) and joint state, MuJoCo's layout.
+  std::vector<std::string> body_names;
+  std::vector<double> qpos;  // rad / m, quaternions w x y z
+  std::vector<double> qvel;  // rad/s / m/s
 };
 
 struct StateFrame {

@@ -24,7 +24,7 @@ ArticulationIntegrator::ArticulationIntegrator(const ArticulationModel& m, Integ
   dof_parent_.assign(nv, -1);
   dof_parents(model_.links.data(), model_.nlinks(), dof_parent_.data());
   st_.resize(n);
-  buf_.assign(3 * 6 * n + 36 * n + nv * nv + nq + 6 * nv, 0.0);
+  buf_.assign(step_work_doubles(static_cast<int>(n), static_cast<int>(nq), static_cast<int>(nv)), 0.0);
 }
 
 StepConfig ArticulationIntegrator::config() {
@@ -51,21 +51,7 @@ StepConfig ArticulationIntegrator::config() {
 }
 
 StepWork ArticulationIntegrator::work() {
-  const std::size_t n = model_.links.size(), nv = model_.nv, nq = model_.nq;
-  double* p = buf_.data();
-  StepWork w;
-  w.st = st_.data();
-  w.sv = reinterpret_cast<double(*)[6]>(p); p += 18 * n;
-  w.Ic = p; p += 36 * n;
-  w.M = p; p += nv * nv;
-  w.f = p; p += nv;
-  w.q0 = p; p += nq;
-  w.v0 = p; p += nv;
-  w.sumv = p; p += nv;
-  w.suma = p; p += nv;
-  w.kv = p; p += nv;
-  w.ka = p;
-  return w;
+  return carve_step_work(st_.data(), buf_.data(), model_.nlinks(), model_.nq, model_.nv);
 }
 
 bool ArticulationIntegrator::step(std::vector<double>& qpos, std::vector<double>& qvel) {

@@ -73,6 +73,28 @@ struct StepWork {
   double* ka;     // nv (RK4 stage acceleration)
 };
 
+// Doubles a StepWork needs besides its n LinkStates (sv, Ic, M, f, q0, v0, sumv, suma, kv, ka).
+KOKKOS_INLINE_FUNCTION constexpr int step_work_doubles(int n, int nq, int nv) {
+  return 18 * n + 36 * n + nv * nv + nq + 6 * nv;
+}
+
+// Carves a StepWork out of n LinkStates `st` and step_work_doubles(n, nq, nv) doubles at `p`.
+KOKKOS_INLINE_FUNCTION StepWork carve_step_work(LinkState* st, double* p, int n, int nq, int nv) {
+  StepWork w;
+  w.st = st;
+  w.sv = reinterpret_cast<double(*)[6]>(p); p += 18 * n;
+  w.Ic = p; p += 36 * n;
+  w.M = p; p += nv * nv;
+  w.f = p; p += nv;
+  w.q0 = p; p += nq;
+  w.v0 = p; p += nv;
+  w.sumv = p; p += nv;
+  w.suma = p; p += nv;
+  w.kv = p; p += nv;
+  w.ka = p;
+  return w;
+}
+
 // ---------------------------------------------------------------- quaternions
 KOKKOS_INLINE_FUNCTION void quat_mul(const double* a, const double* b, double* o) {
   const double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];

@@ -12,8 +12,10 @@
 #include <set>
 #include <sstream>
 
+#include "assets/mesh.hpp"
 #include "common/errors.hpp"
 #include "rigid/dynamics.hpp"
+#include "rigid/mass_properties.hpp"
 
 namespace splatsim::rigid {
 
@@ -75,6 +77,16 @@ struct Geom {
   V3 pos{{0, 0, 0}};
   double quat[4] = {1, 0, 0, 0};
   double mass = -1, density = 1000;
+  double friction = 1;  // MuJoCo's default sliding friction
+  unsigned contype = 1, conaffinity = 1;
+  int mesh = -1;        // index into the model's meshes
+  int line = 0;
+};
+
+struct MeshAsset {
+  std::string file;
+  V3 scale{{1, 1, 1}};
+  int index = -1;  // into the model's meshes once loaded
 };
 
 class Loader {
@@ -94,6 +106,7 @@ class Loader {
       const std::string t = e->Name();
       if (t == "compiler") parse_compiler(e);
     }
+    for (XMLElement* e = root->FirstChildElement("asset"); e; e = e->NextSiblingElement("asset")) parse_asset(e);
     defaults_["main"];
     for (XMLElement* e = root->FirstChildElement("default"); e; e = e->NextSiblingElement("default"))
       parse_default(e, "", true);
@@ -101,10 +114,13 @@ class Loader {
     m.body_names.push_back("world");
     m.body_link.push_back(-1);
     bool have_world = false;
+    std::vector<XMLElement*> contacts;
     for (XMLElement* e = root->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string t = e->Name();
-      if (t == "compiler" || t == "default") continue;
-      if (t == "option") {
+      if (t == "compiler" || t == "default" || t == "asset") continue;
+      if (t == "contact") {
+        contacts.push_back(e);
+      } else if (t == "option") {
         parse_option(e);
       } else if (t == "worldbody") {
         have_world = true;
@@ -114,6 +130,7 @@ class Loader {
       }
     }
     if (!have_world) throw InputError(path_ + ": no <worldbody>");
+    for (XMLElement* e : contacts) parse_contact(e);
     m.finalize_addresses();
     // Free joints start at their file pose.
     for (std::size_t i = 0; i < m.links.size(); ++i) {
@@ -133,9 +150,12 @@ class Loader {
   bool degree_ = true;
   std::string eulerseq_ = "xyz";
   std::string inertiafromgeom_ = "auto";
+  std::string meshdir_;
+  std::map<std::string, MeshAsset> mesh_assets_;
   std::map<std::string, std::map<std::string, AttrMap>> defaults_;  // class -> tag -> attrs
   std::set<std::string> noted_;
   std::map<int, std::vector<double>> free_pose_;
+  std::vector<TriMesh> mesh_meshes_;  // the loaded meshes (mass properties), parallel to model.meshes
   MjcfLoadResult res_;
 
   [[noreturn]] void fail(const XMLElement* e, const std::string& msg) const {
@@ -194,6 +214,120 @@ class Loader {
         fail(e, "bad eulerseq '" + eulerseq_ + "'");
     }
     if (const char* s = e->Attribute("inertiafromgeom")) inertiafromgeom_ = s;
+    if (const char* s = e->Attribute("meshdir")) meshdir_ = s;
+    else if (const char* a = e->Attribute("assetdir")) meshdir_ = a;
+  }
+
+  // <asset><mesh name file scale>: loaded when a geom first uses it. Other assets are skipped.
+  void parse_asset(XMLElement* a) {
+    for (XMLElement* e = a->FirstChildElement(); e; e = e->NextSiblingElement()) {
+      if (std::strcmp(e->Name(), "mesh") != 0) {
+        note(std::string("asset/") + e->Name());
+        continue;
+      }
+      const char* f = e->Attribute("file");
+      if (!f) fail(e, "mesh without attribute 'file' (vertex lists are not supported)");
+      std::string file = f;
+      if (file.empty() || file[0] != '/') {
+        std::string dir = meshdir_.empty() ? dir_of(path_) : (meshdir_[0] == '/' ? meshdir_ : dir_of(path_) + "/" + meshdir_);
+        file = dir + "/" + file;
+      }
+      MeshAsset ma;
+      ma.file = file;
+      double v[3];
+      if (get(e, "main", "scale", 3, v)) ma.scale = V3{{v[0], v[1], v[2]}};
+      std::string name;
+      if (const char* n = e->Attribute("name")) {
+        name = n;
+      } else {  // MuJoCo: the file name without directory and extension
+        name = f;
+        const auto sl = name.find_last_of('/');
+        if (sl != std::string::npos) name = name.substr(sl + 1);
+        const auto dot = name.find_last_of('.');
+        if (dot != std::string::npos) name = name.substr(0, dot);
+      }
+      mesh_assets_[name] = ma;
+    }
+  }
+
+  int mesh_index(XMLElement* g, const std::string& name) {
+    auto it = mesh_assets_.find(name);
+    if (it == mesh_assets_.end()) fail(g, "unknown mesh '" + name + "'");
+    MeshAsset& ma = it->second;
+    if (ma.index >= 0) return ma.index;
+    const MeshTransform xf = MeshTransform::from_trs({0, 0, 0}, {1, 0, 0, 0}, {ma.scale[0], ma.scale[1], ma.scale[2]});
+    LoadedMesh lm;
+    try {
+      lm = load_mesh(ma.file, xf);
+    } catch (const InputError& err) {
+      fail(g, std::string("mesh '") + name + "': " + err.what());
+    }
+    ShapeMesh sm;
+    sm.file = ma.file;
+    sm.scale = ma.scale;
+    for (const auto& v : lm.mesh.vertices) sm.vertices.push_back(V3{{v[0], v[1], v[2]}});
+    for (const auto& f : lm.mesh.faces)
+      for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));
+    res_.model.meshes.push_back(std::move(sm));
+    mesh_meshes_.push_back(std::move(lm.mesh));
+    ma.index = static_cast<int>(res_.model.meshes.size()) - 1;
+    return ma.index;
+  }
+
+  // <contact><exclude body1 body2>; <pair> is not supported.
+  void parse_contact(XMLElement* c) {
+    ArticulationModel& m = res_.model;
+    for (XMLElement* e = c->FirstChildElement(); e; e = e->NextSiblingElement()) {
+      if (std::strcmp(e->Name(), "exclude") != 0) {
+        note(std::string("contact/") + e->Name());
+        continue;
+      }
+      const char* b1 = e->Attribute("body1");
+      const char* b2 = e->Attribute("body2");
+      if (!b1 || !b2) fail(e, "exclude needs body1 and body2");
+      const int i1 = m.body_index(b1), i2 = m.body_index(b2);
+      if (i1 < 0) fail(e, std::string("unknown body1 '") + b1 + "'");
+      if (i2 < 0) fail(e, std::string("unknown body2 '") + b2 + "'");
+      m.contact_excludes.push_back({i1, i2});
+    }
+  }
+
+  // A collision shape for geom G on `link` (-1: a worldbody geom, posed in the world); a
+  // worldbody plane at z = 0 facing +z becomes the model's ground.
+  void add_shape(const XMLElement* g, const Geom& G, int link) {
+    ArticulationModel& m = res_.model;
+    CollisionShape s;
+    s.link = link;
+    s.pos = G.pos;
+    for (int k = 0; k < 4; ++k) s.quat[k] = G.quat[k];
+    s.size = V3{{G.size[0], G.size[1], G.size[2]}};
+    s.friction = G.friction;
+    s.contype = G.contype;
+    s.conaffinity = G.conaffinity;
+    if (G.type == "plane") {
+      const M3 R = quat_to_mat(G.quat);
+      if (link >= 0 || std::abs(G.pos[2]) > 1e-12 || R(2, 2) < 1 - 1e-12 || m.ground.present) {
+        note("geom type=plane (only one worldbody plane at z = 0 facing +z, the ground)");
+        return;
+      }
+      m.ground.present = true;
+      m.ground.friction = G.friction;
+      m.ground.contype = G.contype;
+      m.ground.conaffinity = G.conaffinity;
+      return;
+    }
+    if (G.type == "sphere") s.type = ShapeType::Sphere;
+    else if (G.type == "box") s.type = ShapeType::Box;
+    else if (G.type == "capsule") s.type = ShapeType::Capsule;
+    else if (G.type == "cylinder") s.type = ShapeType::Cylinder;
+    else if (G.type == "mesh") { s.type = ShapeType::Mesh; s.mesh = G.mesh; }
+    else {
+      note("geom type=" + G.type + " (no collision shape)");
+      return;
+    }
+    for (int k = 0; k < (s.type == ShapeType::Box ? 3 : s.type == ShapeType::Sphere ? 1 : s.type == ShapeType::Mesh ? 0 : 2); ++k)
+      if (!(s.size[k] > 0)) fail(g, "geom size must be > 0");
+    m.shapes.push_back(s);
   }
 
   void parse_default(XMLElement* d, const std::string& parent, bool top) {
@@ -344,12 +478,34 @@ class Loader {
       if (v[0] < 0) fail(g, "density must be >= 0");
       G.density = v[0];
     }
+    if (get(g, cls, "friction", 3, v, 1)) {
+      if (v[0] < 0) fail(g, "friction must be >= 0");
+      G.friction = v[0];
+    }
+    auto mask = [&](const char* name, unsigned& out) {
+      if (!get(g, cls, name, 1, v)) return;
+      if (v[0] < 0 || v[0] != std::floor(v[0]) || v[0] > 4294967295.0)
+        fail(g, std::string("attribute '") + name + "' must be a non-negative integer");
+      out = static_cast<unsigned>(v[0]);
+    };
+    mask("contype", G.contype);
+    mask("conaffinity", G.conaffinity);
+    if (G.type == "mesh") {
+      const char* mn = attr(g, cls, "mesh");
+      if (!mn) fail(g, "mesh geom without attribute 'mesh'");
+      G.mesh = mesh_index(g, mn);
+    }
+    G.line = g->GetLineNum();
     return G;
   }
 
   // Volume and unit-density principal inertia (geom frame) of a geom, MuJoCo 2.2's formulas.
-  bool geom_volume_inertia(const XMLElement* e, const Geom& G, double& vol, double I[3]) {
+  // Mesh geoms: their centre of volume `com` and unit-density inertia `Ifull` (about com, geom
+  // axes) from the mesh; primitives: com = 0 and principal moments I.
+  bool geom_volume_inertia(const XMLElement* e, const Geom& G, double& vol, double I[3], V3& com, M3& Ifull) {
     const double* s = G.size;
+    com = V3{{0, 0, 0}};
+    Ifull = zero3<double>();
     if (G.type == "sphere") {
       vol = 4 * kPi * s[0] * s[0] * s[0] / 3;
       I[0] = I[1] = I[2] = 2 * vol * s[0] * s[0] / 5;
@@ -376,6 +532,13 @@ class Loader {
       I[2] = vol * (s[0] * s[0] + s[1] * s[1]) / 5;
     } else if (G.type == "plane") {
       return false;
+    } else if (G.type == "mesh" && G.mesh >= 0) {
+      const MassProperties mp = mesh_mass_properties(mesh_meshes_[G.mesh], 1.0, res_.model.meshes[G.mesh].file);
+      vol = mp.volume;
+      com = mp.com;
+      for (int k = 0; k < 3; ++k) I[k] = 0;
+      Ifull = mp.inertia;
+      return true;
     } else {
       note("geom type=" + G.type + " (no inertia)");
       (void)e;
@@ -508,7 +671,9 @@ class Loader {
       const std::string t = e->Name();
       if (t == "joint" || t == "freejoint" || t == "inertial") continue;
       if (t == "geom") {
-        if (!world) geoms.push_back(parse_geom(e, elem_class(e, childclass)));
+        const Geom G = parse_geom(e, elem_class(e, childclass));
+        add_shape(e, G, world ? -1 : m.body_link[body]);
+        if (!world) geoms.push_back(G);
       } else if (t == "site") {
         const std::string cls = elem_class(e, childclass);
         Site s;
@@ -548,13 +713,15 @@ class Loader {
     M3 Io{};
     for (const Geom& G : geoms) {
       double vol = 0, I[3];
-      if (!geom_volume_inertia(b, G, vol, I)) continue;
+      V3 gc;
+      M3 Ifull;
+      if (!geom_volume_inertia(b, G, vol, I, gc, Ifull)) continue;
       double density = G.density;
       if (G.mass >= 0) density = vol > 0 ? G.mass / vol : 0;
       const double gm = density * vol;
       const M3 R = quat_to_mat(G.quat);
-      const M3 Ic = R * diag3(density * I[0], density * I[1], density * I[2]) * transpose(R);
-      add_inertia(gm, G.pos, Ic, M, mc, Io);
+      const M3 Ic = R * (diag3(density * I[0], density * I[1], density * I[2]) + density * Ifull) * transpose(R);
+      add_inertia(gm, G.pos + R * gc, Ic, M, mc, Io);
     }
     L.mass = M;
     if (M > 0) {

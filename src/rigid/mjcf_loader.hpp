@@ -5,6 +5,13 @@
 // <joint> (hinge, slide, ball, free), <freejoint>, <inertial> (pos, orientation, mass,
 // diaginertia/fullinertia), <geom> (sphere, capsule, cylinder, box, ellipsoid; size or
 // fromto; mass or density) for inertia inferred from geoms as MuJoCo does, and <site>.
+// Collision: every <geom> of type sphere, capsule (size or fromto), cylinder, box or mesh
+// (<asset><mesh file scale>, <compiler meshdir>) becomes an ArticulationModel::shapes entry on
+// its body's (last) link, with contype/conaffinity and the first friction value (MuJoCo's
+// default 1 when absent; condim and the other solver attributes are ignored); worldbody geoms
+// are world-fixed shapes (link -1), except a plane at z = 0 facing +z, which is the model's
+// ground (only one). <contact><exclude body1 body2> fills contact_excludes. Mesh geoms give
+// their mass properties (as a closed solid) when the inertia comes from geoms.
 // Elements outside the subset are skipped and listed in `unsupported` of the result.
 // Malformed input throws InputError naming the file, element and line.
 #include <string>

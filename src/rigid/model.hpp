@@ -11,6 +11,9 @@
 //  - link frame = body frame after its joint; pose in parent = (pos, quat) applied before the
 //    joint; joint anchor `jpos` and `axis` are in the link frame.
 // Link is trivially copyable (names live beside it) so it can be mirrored into a Kokkos View.
+// Collision shapes (rigid/contacts.hpp collides them) are posed in their link's frame; link -1
+// = fixed in the world (pose in the world frame).
+#include <array>
 #include <string>
 #include <vector>
 
@@ -61,6 +64,44 @@ struct Site {
   double quat[4] = {1, 0, 0, 0};
 };
 
+enum class ShapeType : int { Sphere = 0, Box = 1, Capsule = 2, Cylinder = 3, Mesh = 4 };
+
+struct CollisionShape {
+  ShapeType type = ShapeType::Box;
+  int link = 0;                   // link index in the model (-1: fixed in the world)
+  V3 pos{{0, 0, 0}};              // pose in the link frame
+  double quat[4] = {1, 0, 0, 0};  // w x y z
+  // box: half extents; sphere: size[0] = radius; capsule/cylinder: size[0] = radius,
+  // size[1] = half length along the shape's local z
+  V3 size{{0.1, 0.1, 0.1}};
+  double friction = -1;  // < 0: ContactParams::friction
+  // MuJoCo's collision bitmasks: a pair collides if (a.contype & b.conaffinity) || (b.contype & a.conaffinity)
+  unsigned contype = 1, conaffinity = 1;
+  int mesh = -1;  // Mesh: index into ArticulationModel::meshes
+};
+
+// A triangle mesh collision shape, in the shape frame (file coordinates times `scale`).
+// The signed distance field is baked on first use (ContactStepper, bake_shape_meshes in
+// rigid/contact_sdf.hpp) and kept here as a host array: sdf[(i * n1 + j) * n2 + k] at node
+// sdf_origin + (i, j, k) sdf_dx, shape frame (negative inside).
+struct ShapeMesh {
+  std::string file;
+  V3 scale{{1, 1, 1}};
+  std::vector<V3> vertices;
+  std::vector<int> triangles;  // 3 per triangle, counter-clockwise seen from outside
+  std::vector<float> sdf;
+  int sdf_n[3] = {0, 0, 0};
+  V3 sdf_origin{{0, 0, 0}};
+  double sdf_dx = 0;
+};
+
+// The ground plane z = 0 of a model file (MJCF: a worldbody plane geom at z = 0 facing +z).
+struct GroundPlane {
+  bool present = false;
+  double friction = -1;  // < 0: ContactParams::friction
+  unsigned contype = 1, conaffinity = 1;
+};
+
 struct ArticulationModel {
   std::string name;
   std::vector<Link> links;
@@ -72,6 +113,10 @@ struct ArticulationModel {
   std::vector<double> qpos0;  // reference configuration (free joint: the body's file pose)
   V3 gravity{{0, 0, -9.81}};
   double timestep = 0.002;
+  std::vector<CollisionShape> shapes;
+  std::vector<ShapeMesh> meshes;
+  GroundPlane ground;
+  std::vector<std::array<int, 2>> contact_excludes;  // body pairs that never collide (MJCF <exclude>)
 
   int nlinks() const { return static_cast<int>(links.size()); }
   int nbodies() const { return static_cast<int>(body_names.size()); }

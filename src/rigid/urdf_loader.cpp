@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "assets/mesh.hpp"
 #include "common/errors.hpp"
 #include "rigid/dynamics.hpp"
 
@@ -257,11 +258,63 @@ class Builder {
         default: return;
       }
       res_.geoms.push_back(G);
+      if (coll) add_shape(G);
     };
     for (const auto& v : ul->visual_array)
       if (v) add(v->geometry, v->origin, false);
     for (const auto& c : ul->collision_array)
       if (c) add(c->geometry, c->origin, true);
+  }
+
+  // A collision geom as a model shape on its body's link (-1: welded to the world).
+  void add_shape(const UrdfGeom& G) {
+    ArticulationModel& m = res_.model;
+    CollisionShape s;
+    s.link = G.body == 0 ? -1 : m.body_link[G.body];
+    s.pos = G.pos;
+    for (int k = 0; k < 4; ++k) s.quat[k] = G.quat[k];
+    switch (G.kind) {
+      case UrdfGeom::Kind::Box:
+        s.type = ShapeType::Box;
+        s.size = V3{{0.5 * G.size[0], 0.5 * G.size[1], 0.5 * G.size[2]}};
+        break;
+      case UrdfGeom::Kind::Sphere:
+        s.type = ShapeType::Sphere;
+        s.size = V3{{G.size[0], 0, 0}};
+        break;
+      case UrdfGeom::Kind::Cylinder:
+        s.type = ShapeType::Cylinder;
+        s.size = V3{{G.size[0], 0.5 * G.size[1], 0}};
+        break;
+      case UrdfGeom::Kind::Mesh:
+        s.type = ShapeType::Mesh;
+        s.mesh = mesh_index(G);
+        break;
+    }
+    m.shapes.push_back(s);
+  }
+
+  int mesh_index(const UrdfGeom& G) {
+    ArticulationModel& m = res_.model;
+    for (std::size_t i = 0; i < m.meshes.size(); ++i)
+      if (m.meshes[i].file == G.filename && norm(m.meshes[i].scale - G.scale) == 0) return static_cast<int>(i);
+    ShapeMesh sm;
+    sm.file = G.filename;
+    sm.scale = G.scale;
+    if (opt_.collision_meshes) {
+      try {
+        const LoadedMesh lm =
+            load_mesh(G.filename, MeshTransform::from_trs({0, 0, 0}, {1, 0, 0, 0}, {G.scale[0], G.scale[1], G.scale[2]}));
+        for (const auto& v : lm.mesh.vertices) sm.vertices.push_back(V3{{v[0], v[1], v[2]}});
+        for (const auto& f : lm.mesh.faces)
+          for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));
+      } catch (const InputError& e) {
+        // The model stays usable for dynamics; a ContactStepper on it names the mesh.
+        unsupported_.insert(std::string("collision mesh not loaded: ") + e.what());
+      }
+    }
+    m.meshes.push_back(std::move(sm));
+    return static_cast<int>(m.meshes.size()) - 1;
   }
 
   std::string path_, dir_;

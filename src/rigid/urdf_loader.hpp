@@ -14,7 +14,12 @@
 //    link "world" (Drake style) attaches to the world too;
 //  - every URDF link merged by a fixed joint (and the root) becomes a Site of the body it was
 //    merged into, so end-effector frames stay addressable;
-//  - visual and collision geometry is listed in `geoms` (the model has no geoms yet), with mesh
+//  - every <collision> geometry becomes an ArticulationModel::shapes entry on its body's link
+//    (link -1 when the body is welded to the world): box (half extents), sphere, cylinder
+//    (radius, half length along z) and mesh (model.meshes, loaded with its scale when
+//    UrdfLoadOptions::collision_meshes; a mesh that cannot be read is listed in `unsupported`
+//    and left without vertices, which ContactStepper rejects naming the file);
+//  - visual and collision geometry is also listed in `geoms`, with mesh
 //    filenames resolved to absolute paths: relative to the URDF's directory, `file://` as is,
 //    `package://pkg/rest` to the nearest ancestor directory named `pkg` (or containing pkg/),
 //    else to the URDF's directory + rest.
@@ -41,6 +46,7 @@ struct UrdfGeom {
 
 struct UrdfLoadOptions {
   bool floating_base = false;  // free joint at the root link instead of welding it to the world
+  bool collision_meshes = true;  // load collision mesh vertices and triangles (assimp)
 };
 
 struct UrdfLoadResult {

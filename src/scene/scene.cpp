@@ -280,7 +280,7 @@ void parse_mesh_keys(const Table& t, Shape& s) {
   s.rotation_deg = t.vec3("rotation").value_or(s.rotation_deg);
 }
 
-void parse_shape(const Table& t, Shape& s) {
+void parse_shape(const Table& t, Shape& s, bool rotation_allowed = false) {
   t.required("shape");
   s.kind = ShapeKind(*t.choice("shape", {"box", "sphere", "cylinder", "mesh"}));
   const char* shape_name[] = {"box", "sphere", "cylinder", "mesh"};
@@ -290,6 +290,7 @@ void parse_shape(const Table& t, Shape& s) {
       {"size"}, {"radius"}, {"radius", "height", "axis"}, {"file", "scale", "rotation"}};
   const auto& mine = takes[int(s.kind)];
   for (const char* k : {"size", "radius", "height", "axis", "file", "scale", "rotation"}) {
+    if (rotation_allowed && std::string_view(k) == "rotation") continue;
     const bool belongs = std::any_of(mine.begin(), mine.end(),
                                      [&](const char* m) { return std::string_view(k) == m; });
     if (t.has(k) && !belongs)
@@ -431,7 +432,170 @@ void parse_fill(const Table& t, FillSpec& f, double sample_spacing) {
           "must be 0 (no ghosts) or in [0.1, sample_spacing = " + fmt(sample_spacing) + "), got " + fmt(f.ghost_spacing));
 }
 
+// `{ joint = value, ... }`: finite numbers keyed by joint name.
+std::vector<JointValue> parse_joint_values(const Table& t, const char* k) {
+  const auto sub = t.table(k);
+  std::vector<JointValue> out;
+  if (!sub) return out;
+  for (auto&& [name, node] : sub->raw()) {
+    const SourceLoc at = sub->at(name.source());
+    const std::string key = sub->key(std::string(name.str()));
+    if (!node.is_number()) throw SceneError(at, key, std::string("expected a number (rad or m), got ") + type_name(node));
+    const double v = node.value<double>().value();
+    if (!std::isfinite(v)) throw SceneError(at, key, "must be finite, got " + fmt(v));
+    out.push_back({std::string(name.str()), v, at});
+  }
+  return out;
+}
+
+// kp / kd: one number for every joint, or a table per joint.
+void parse_gain(const Table& t, const char* k, double& all, std::vector<JointValue>& per) {
+  if (!t.has(k)) return;
+  if (t.raw().get(k)->is_table()) {
+    per = parse_joint_values(t, k);
+    for (const JointValue& j : per)
+      if (j.value < 0) throw SceneError(j.loc, t.key(k) + "." + j.joint, "must be >= 0, got " + fmt(j.value));
+  } else {
+    all = *t.number(k);
+    t.check(all >= 0, k, "must be >= 0, got " + fmt(all));
+  }
+}
+
+void parse_controller(const Table& t, RigidObjectSpec& r) {
+  t.allow_only({"kp", "kd", "keyframe", "gravity_compensation"});
+  r.controlled = true;
+  r.gravity_compensation = t.boolean("gravity_compensation").value_or(false);
+  r.controller_loc = t.loc();
+  parse_gain(t, "kp", r.kp, r.joint_kp);
+  parse_gain(t, "kd", r.kd, r.joint_kd);
+  const toml::node* kf = t.raw().get("keyframe");
+  if (!kf) return;
+  if (!kf->is_array_of_tables())
+    t.fail("keyframe", std::string("expected an array of tables ([[object.controller.keyframe]]), got ") + type_name(*kf));
+  const toml::array& arr = *kf->as_array();
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const Table k(*arr.get(i)->as_table(), t.key("keyframe") + "[" + std::to_string(i) + "]", t.file());
+    k.allow_only({"time", "q"});
+    Keyframe f;
+    f.loc = k.loc();
+    f.time = k.required_number("time");
+    k.check(f.time >= 0, "time", "must be >= 0 s, got " + fmt(f.time));
+    if (!r.keyframes.empty())
+      k.check(f.time > r.keyframes.back().time, "time",
+              "keyframes must be in increasing time, got " + fmt(f.time) + " after " + fmt(r.keyframes.back().time));
+    k.required("q");
+    f.q = parse_joint_values(k, "q");
+    r.keyframes.push_back(std::move(f));
+  }
+}
+
+// The keys of a `solver = "rigid"` object: a robot file, or a shape with a density.
+void parse_rigid_object(const Table& t, ObjectSpec& o) {
+  t.allow_only({"name", "solver", "robot", "position", "rotation", "floating_base", "initial", "controller",
+                "shape", "center", "size", "radius", "height", "axis", "file", "scale", "material", "fixed",
+                "velocity", "angular_velocity", "friction", "select", "fill", "sample_spacing", "seed"});
+  RigidObjectSpec& r = o.rigid;
+  r.rotation_deg = t.vec3("rotation").value_or(r.rotation_deg);
+  if (t.has("robot")) {
+    for (const char* k : {"shape", "center", "size", "radius", "height", "axis", "file", "scale", "material", "fixed"})
+      if (t.has(k)) t.fail(k, "not allowed with `robot` (the robot file gives its links, masses and shapes)");
+    r.robot_loc = t.loc("robot");
+    const std::string file = t.required_string("robot");
+    t.check(!file.empty(), "robot", "must name a .urdf or MJCF .xml file");
+    r.robot = resolve_path(t.file(), file);
+    r.position = t.vec3("position").value_or(r.position);
+    r.floating_base = t.boolean("floating_base").value_or(false);
+    r.initial = parse_joint_values(t, "initial");
+    if (auto c = t.table("controller")) parse_controller(*c, r);
+  } else {
+    for (const char* k : {"position", "floating_base", "initial", "controller"})
+      if (t.has(k)) t.fail(k, "only allowed with `robot` (a body is placed by `center` and `rotation`, or by its Gaussians)");
+  }
+  if (t.has("select")) {  // a rigid body made of the splat's Gaussians inside the selection
+    for (const char* k : {"robot", "shape", "center", "size", "radius", "height", "axis", "file", "scale", "rotation"})
+      if (t.has(k)) t.fail(k, "not allowed with `select` (the selected Gaussians give the body's shape and pose)");
+    o.from_splat = true;
+    o.select_loc = t.loc("select");
+    o.select = parse_selection(t);
+    o.sample_spacing = in_closed(t, "sample_spacing", t.number("sample_spacing", o.sample_spacing), 0.25, 2);
+    const std::int64_t seed = t.integer("seed").value_or(std::int64_t(o.seed));
+    t.check(seed >= 0, "seed", "must be an integer >= 0, got " + std::to_string(seed));
+    o.seed = static_cast<std::uint64_t>(seed);
+    if (auto f = t.table("fill")) parse_fill(*f, o.fill, o.sample_spacing);
+    t.check(!o.fill.interior_gaussians && o.fill.ghost_spacing == 0, "fill",
+            "a rigid body takes only fill.threshold (no interior Gaussians or ghosts)");
+  } else {
+    for (const char* k : {"fill", "sample_spacing", "seed"})
+      if (t.has(k)) t.fail(k, "only allowed with `select` (a rigid body from the splat)");
+  }
+  if (o.rigid.robot.empty()) {
+    r.fixed = t.boolean("fixed").value_or(false);
+    t.required("material");
+    const Table m = *t.table("material");
+    m.allow_only({"density"});
+    o.material.density = positive(m, "density", m.required_number("density"));
+  }
+  if (o.rigid.robot.empty() && !o.from_splat) {
+    if (!t.has("shape")) t.fail("shape", "missing required key (a rigid object needs `robot`, `shape` or `select`)");
+    const int kind = *t.choice("shape", {"box", "sphere", "cylinder", "mesh"});
+    if (kind == 3) {  // mesh: its own keys, rotation handled as the body orientation
+      o.shape.kind = ShapeKind::Mesh;
+      for (const char* k : {"size", "radius", "height", "axis"})
+        if (t.has(k)) t.fail(k, "not allowed for shape \"mesh\" (mesh takes: file, scale)");
+      o.shape.center = t.required_vec3("center");
+      o.shape.file = resolve_path(t.file(), t.required_string("file"));
+      o.shape.scale = positive(t, "scale", t.number("scale", 1.0));
+    } else {
+      parse_shape(t, o.shape, /*rotation_allowed=*/true);
+    }
+    o.shape.rotation_deg = r.rotation_deg;
+  }
+  o.velocity = t.vec3("velocity").value_or(o.velocity);
+  r.angular_velocity = t.vec3("angular_velocity").value_or(r.angular_velocity);
+  if (t.has("friction")) {
+    r.friction = *t.number("friction");
+    t.check(r.friction >= 0, "friction", "must be >= 0, got " + fmt(r.friction));
+  }
+}
+
+void parse_rigid_settings(const Table& t, RigidSettings& r) {
+  t.allow_only({"integrator", "dt", "iterations", "tolerance", "friction", "restitution", "correction", "erp", "slop",
+                "margin", "ground", "self_collision"});
+  r.loc = t.loc();
+  const char* integrators[] = {"implicit_fast", "semi_implicit_euler"};
+  if (auto i = t.choice("integrator", {"implicit_fast", "semi_implicit_euler"}))
+    r.integrator = integrators[*i];
+  if (t.has("dt")) r.dt = positive(t, "dt", *t.number("dt"));
+  const std::int64_t it = t.integer("iterations").value_or(r.iterations);
+  t.check(it >= 1 && it <= 10000, "iterations", "must be an integer in [1, 10000], got " + std::to_string(it));
+  r.iterations = static_cast<int>(it);
+  r.tolerance = t.number("tolerance", r.tolerance);
+  t.check(r.tolerance >= 0, "tolerance", "must be >= 0 N s, got " + fmt(r.tolerance));
+  r.friction = t.number("friction", r.friction);
+  t.check(r.friction >= 0, "friction", "must be >= 0, got " + fmt(r.friction));
+  r.restitution = in_closed(t, "restitution", t.number("restitution", r.restitution), 0, 1);
+  const char* corrections[] = {"split_impulse", "baumgarte", "none"};
+  if (auto c = t.choice("correction", {"split_impulse", "baumgarte", "none"})) r.correction = corrections[*c];
+  r.erp = in_closed(t, "erp", t.number("erp", r.erp), 0, 1);
+  r.slop = t.number("slop", r.slop);
+  t.check(r.slop >= 0, "slop", "must be >= 0 m, got " + fmt(r.slop));
+  r.margin = t.number("margin", r.margin);
+  t.check(r.margin >= 0, "margin", "must be >= 0 m, got " + fmt(r.margin));
+  r.ground = t.boolean("ground").value_or(r.ground);
+  r.self_collision = t.boolean("self_collision").value_or(r.self_collision);
+}
+
 ObjectSpec parse_object(const Table& t) {
+  if (t.string("solver").value_or("") == "rigid") {
+    ObjectSpec o;
+    o.loc = t.loc();
+    o.name = t.required_string("name");
+    t.check(valid_name(o.name), "name", "must match [A-Za-z0-9_.-]+, got \"" + o.name + "\"");
+    o.solver = "rigid";
+    o.solver_loc = t.loc("solver");
+    parse_rigid_object(t, o);
+    return o;
+  }
   t.allow_only({"name", "solver", "shape", "center", "size", "radius", "height", "axis", "file", "scale", "rotation", "select", "fill",
                 "velocity", "color", "opacity", "sample_spacing", "seed", "material"});
   ObjectSpec o;
@@ -561,7 +725,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
   Scene s;
   s.path = path;
   const Table root(doc, "", path);
-  root.allow_only({"simulation", "domain", "mpm", "output", "splat", "object", "collider"});
+  root.allow_only({"simulation", "domain", "mpm", "rigid", "output", "splat", "object", "collider"});
   if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
   if (auto t = root.table("domain")) parse_domain(*t, s.domain);
   const auto mpm = root.table("mpm");
@@ -575,6 +739,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
   else if (auto d = root.table("domain")) grid_loc = d->loc("max");
   check_cell_count(s, grid_loc);
   if (auto t = root.table("output")) parse_output(*t, s.output);
+  if (auto t = root.table("rigid")) parse_rigid_settings(*t, s.rigid);
   if (auto t = root.table("splat")) {
     t->allow_only({"file", "static"});
     s.splat.loc = t->loc("file");
@@ -603,6 +768,8 @@ Scene parse_scene(const std::string& toml_text, const std::string& path) {
                                std::to_string(it->second) + ")");
     if (o.from_splat) {
       t.check(!s.splat.file.empty(), "select", "needs a [splat] table naming the splat file to select from");
+    } else if (o.solver == "rigid") {
+      // rigid bodies move outside the MPM grid's domain too
     } else if (o.shape.kind == ShapeKind::Mesh) {
       // a mesh's extent is known once it is loaded: load_assets checks it against the domain
     } else {

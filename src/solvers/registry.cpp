@@ -8,6 +8,7 @@ const SolverRegistry& SolverRegistry::builtin() {
   static const SolverRegistry registry = [] {
     SolverRegistry r;
     register_mpm_solver(r);
+    register_rigid_solver(r);
     return r;
   }();
   return registry;

@@ -33,6 +33,8 @@ class Solver {
   virtual void append_state(StateFrame& frame) const = 0;
   virtual void append_gaussians(GaussianCloud& cloud) const = 0;
   virtual EnergyBudget energy() const = 0;
+  // Things the user should know (printed as warnings before the run), e.g. skipped file elements.
+  virtual std::vector<std::string> warnings() const { return {}; }
 };
 
 }  // namespace splatsim

@@ -103,6 +103,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
+  for (const auto& s : world.solvers())
+    for (const std::string& w : s->warnings()) std::cerr << "splatsim: warning: " << w << "\n";
   if (options.progress)
     *options.progress << "splatsim: " << scene.path << ": " << r.particles << " particles, " << frames
                       << " frames, backend " << exec_space_name() << "\n";

@@ -84,3 +84,9 @@ TEST(CliBadInput, MalformedToml) { expect_rejected(fixture("malformed"), 4, "inv
 TEST(CliBadInput, MissingFile) {
   expect_rejected(fixture("does_not_exist"), 0, "cannot open scene file");
 }
+
+TEST(CliBadInput, RigidUnknownJoint) {
+  expect_rejected(fixture("rigid_unknown_joint"), 9, "object[0].initial.elbow: no hinge or slide joint named \"elbow\"");
+}
+TEST(CliBadInput, RigidMissingRobotFile) { expect_rejected(fixture("rigid_missing_robot"), 5, "object[0].robot"); }
+TEST(CliBadInput, RigidMeshWithoutVolume) { expect_rejected(fixture("rigid_open_mesh"), 2, "encloses no positive volume"); }

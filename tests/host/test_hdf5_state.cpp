@@ -441,3 +441,28 @@ TEST_F(Hdf5StateTest, InconsistentSizesAndNamesThrowBeforeWriting) {
   EXPECT_THROW(writer.write(h), std::runtime_error);
   EXPECT_TRUE(files_under(dir_).empty());
 }
+
+TEST_F(Hdf5StateTest, ArticulationJointStateAndBodyNames) {
+  StateFrame f;
+  f.frame = 3;
+  f.time = 0.1;
+  ObjectState o;
+  o.name = "arm";
+  o.solver = "rigid";
+  o.count = 2;
+  o.x = {0, 0, 0.1, 0.2, 0, 0.4};
+  o.v = {0, 0, 0, 0.5, 0, 0};
+  o.F = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 1, 0, 0, 0, 0, 1};
+  o.body_names = {"base", "link_1"};
+  o.qpos = {0.25};
+  o.qvel = {-1.5};
+  f.objects.push_back(o);
+  Hdf5StateWriter(dir_.string()).write(f);
+  H5File h(dir_ / "state/frame_00003.h5");
+  EXPECT_EQ(read_string_attr(h.id, "/objects/arm", "bodies"), "base,link_1");
+  const Array q = read_doubles(h.id, "/objects/arm/qpos"), v = read_doubles(h.id, "/objects/arm/qvel");
+  ASSERT_EQ(q.values.size(), 1u);
+  EXPECT_EQ(q.values[0], 0.25);
+  EXPECT_EQ(v.values[0], -1.5);
+  EXPECT_EQ(read_doubles(h.id, "/objects/arm/F").values, o.F);
+}

@@ -1,6 +1,7 @@
 // Rigid-body contacts (SPEC §5.1, issue 5): boxes and spheres on the ground plane and on each
 // other through Projected Gauss-Seidel in generalised coordinates (rigid/contacts.hpp): a box
-// at rest, a stack of five, a drop, Coulomb sliding distance and restitution.
+// at rest, a stack of five, a drop, Coulomb sliding distance, restitution, MuJoCo's pair filters,
+// and the dense and sparse factorisations agreeing.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 
 #include "rigid/contacts.hpp"
 #include "rigid/dynamics.hpp"
+#include "common/errors.hpp"
 
 using namespace splatsim::rigid;
 
@@ -242,4 +244,71 @@ TEST(RigidContacts, TiltedBoxOnBoxAndSphereOnBox) {
   std::printf("sphere on box: z %.6f\n", q[7 + 2]);
   EXPECT_NEAR(q[7 + 2], 0.25, 1e-3);
   EXPECT_LT(speed(v, 1), 1e-3);
+}
+
+// MuJoCo's pair filters: shapes on a parent and its child body (a hinge between them) do not
+// collide unless filter_parent is off; a body welded to its parent (no joint) counts as the
+// parent; contype/conaffinity that do not meet, and excluded body pairs, never collide.
+TEST(RigidContacts, PairFilters) {
+  ArticulationModel m;
+  m.body_names = {"world", "base", "arm", "tip", "other"};
+  m.body_link = {-1, 0, 1, 2, 3};
+  Link base = free_box_link(1.0, kHalf);
+  base.body = 1;
+  Link arm;
+  arm.type = JointType::Hinge;
+  arm.parent = 0;
+  arm.body = 2;
+  arm.mass = 1;
+  arm.inertia = box_inertia(1.0, kHalf);
+  Link tip = arm;  // welded to the arm
+  tip.type = JointType::Fixed;
+  tip.parent = 1;
+  tip.body = 3;
+  Link other = base;
+  other.body = 4;
+  m.links = {base, arm, tip, other};
+  m.link_names = {"base", "arm", "tip", "other"};
+  m.finalize_addresses();
+  std::vector<CollisionShape> s = box_shapes(4);
+  auto pairs = [&](const ContactParams& p) {
+    std::vector<std::pair<int, int>> out;
+    for (const auto& pr : collision_pairs(m, s, p)) out.push_back({pr[0], pr[1]});
+    return out;
+  };
+  ContactParams p;
+  // base-arm: parent/child; arm-tip: one weld body; base-tip: tip's weld (arm) is base's child.
+  EXPECT_EQ(pairs(p), (std::vector<std::pair<int, int>>{{0, 3}, {1, 3}, {2, 3}}));
+  p.filter_parent = false;
+  EXPECT_EQ(pairs(p), (std::vector<std::pair<int, int>>{{0, 1}, {0, 2}, {0, 3}, {1, 3}, {2, 3}}));
+  p.filter_parent = true;
+  s[3].contype = 2;
+  s[3].conaffinity = 2;  // meets nobody (the others have contype = conaffinity = 1)
+  EXPECT_TRUE(pairs(p).empty());
+  s[3].conaffinity = 1;  // the others' contype 1 meets its conaffinity 1
+  EXPECT_EQ(pairs(p).size(), 3u);
+  m.contact_excludes.push_back({4, 2});
+  EXPECT_EQ(pairs(p), (std::vector<std::pair<int, int>>{{0, 3}, {2, 3}}));
+  s[0].link = 7;
+  EXPECT_THROW(collision_pairs(m, s, p), splatsim::InputError);
+}
+
+// The sparse (LTDL) and dense (LDL^T) factorisations drive the same contact solve: a stack of
+// three boxes, one tilted, agrees to round-off over 300 steps.
+TEST(RigidContacts, DenseAndSparseFactorisationsAgree) {
+  ArticulationModel m = boxes(3, 0.12);
+  m.qpos0[7 + 3] = std::cos(0.1);
+  m.qpos0[7 + 4] = std::sin(0.1);
+  ContactStepper sparse(m, box_shapes(3)), dense(m, box_shapes(3));
+  dense.dense = true;
+  std::vector<double> q1 = m.qpos0, v1(m.nv, 0.0), q2 = q1, v2 = v1;
+  double diff = 0;
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_TRUE(sparse.step(q1, v1));
+    ASSERT_TRUE(dense.step(q2, v2));
+    for (int i = 0; i < m.nq; ++i) diff = std::max(diff, std::abs(q1[i] - q2[i]));
+  }
+  std::printf("dense vs sparse: max |dq| %.3g over 300 steps, %zu contacts\n", diff, sparse.contacts().size());
+  EXPECT_LT(diff, 1e-9);
+  EXPECT_GT(sparse.contacts().size(), 4u);
 }

@@ -18,6 +18,10 @@ struct MpmCollider {
 
 std::vector<MpmCollider> make_mpm_colliders(const Scene& scene, const Assets& assets);
 
+// The analytic SDF of a placed box, sphere, cylinder or capsule (scene units; not plane or mesh).
+template <class T>
+geometry::SdfShape<T> placed_analytic_sdf(const Shape& shape);
+
 // SDF sampler of a placed shape (analytic, or a mesh baked at `resolution` cells along its longest side).
 geometry::SdfSampler<Real, Device> make_shape_sdf(const Shape& shape, const LoadedMesh* mesh, int resolution, double dx);
 

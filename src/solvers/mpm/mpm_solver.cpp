@@ -10,9 +10,7 @@
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
 #include "kernels/mpm/sdf_collider.hpp"
-#include "kernels/splat/drive_gaussians.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
-#include "splat/sh_tables.hpp"
 #include "solvers/registry.hpp"
 
 namespace splatsim {
@@ -117,6 +115,7 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   auto hla = Kokkos::create_mirror_view(particles_.lambda);
   auto hobj = Kokkos::create_mirror_view(particles_.object);
   int p = 0;
+  std::vector<std::uint32_t> tracer_source;  // splat index of each tracer
   for (size_t k = 0; k < inits.size(); ++k) {
     const ObjectSpec& o = scene.objects[static_cast<size_t>(inits[k].scene_index)];
     ObjectRange range;
@@ -148,41 +147,18 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     if (any_colour_source)
       for (size_t q = 0; q < inits[k].particles.size(); ++q)
         colour_source_.push_back(inits[k].colour_source.empty() ? UINT32_MAX : inits[k].colour_source[q]);
-    range.tracer_begin = static_cast<int>(tracer_source_.size());
-    tracer_source_.insert(tracer_source_.end(), inits[k].gaussians.begin(), inits[k].gaussians.end());
-    range.tracer_end = static_cast<int>(tracer_source_.size());
+    range.tracer_begin = static_cast<int>(tracer_source.size());
+    tracer_source.insert(tracer_source.end(), inits[k].gaussians.begin(), inits[k].gaussians.end());
+    range.tracer_end = static_cast<int>(tracer_source.size());
     objects_.push_back(range);
   }
   if (total_tracers > 0 || any_colour_source) splat_ = assets.splat;
   if (total_tracers > 0) {
     // The original Gaussians, with their rest shape and colour, ride the velocity field.
-    const GaussianCloud& c = *splat_;
-    const int nt = static_cast<int>(total_tracers), K = c.rest_per_gaussian();
-    tracers_.x = decltype(tracers_.x)("splatsim::mpm::tracer_x", nt);
-    tracers_.F = decltype(tracers_.F)("splatsim::mpm::tracer_F", nt);
-    tracer_rest_scale_ = decltype(tracer_rest_scale_)("splatsim::mpm::tracer_rest_scale", nt);
-    tracer_rest_rot_ = decltype(tracer_rest_rot_)("splatsim::mpm::tracer_rest_rot", nt);
-    tracer_rest_sh_ = decltype(tracer_rest_sh_)("splatsim::mpm::tracer_rest_sh", nt, K);
-    auto tx = Kokkos::create_mirror_view(tracers_.x);
-    auto tF = Kokkos::create_mirror_view(tracers_.F);
-    auto ts = Kokkos::create_mirror_view(tracer_rest_scale_);
-    auto tr = Kokkos::create_mirror_view(tracer_rest_rot_);
-    auto tsh = Kokkos::create_mirror_view(tracer_rest_sh_);
-    for (int t = 0; t < nt; ++t) {
-      const size_t g = tracer_source_[static_cast<size_t>(t)];
-      for (int a = 0; a < 3; ++a) {
-        tx(t, a) = Real(c.xyz[g * 3 + a]);
-        ts(t, a) = c.scale[g * 3 + a];
-        for (int b = 0; b < 3; ++b) tF(t, a, b) = Real(a == b ? 1 : 0);
-      }
-      for (int a = 0; a < 4; ++a) tr(t, a) = c.rot[g * 4 + a];
-      for (int j = 0; j < K; ++j) tsh(t, j) = c.f_rest[g * static_cast<size_t>(K) + static_cast<size_t>(j)];
-    }
-    Kokkos::deep_copy(tracers_.x, tx);
-    Kokkos::deep_copy(tracers_.F, tF);
-    Kokkos::deep_copy(tracer_rest_scale_, ts);
-    Kokkos::deep_copy(tracer_rest_rot_, tr);
-    Kokkos::deep_copy(tracer_rest_sh_, tsh);
+    driven_ = DrivenGaussians(splat_, std::move(tracer_source));
+    tracers_.x = decltype(tracers_.x)("splatsim::mpm::tracer_x", driven_.size());
+    tracers_.F = decltype(tracers_.F)("splatsim::mpm::tracer_F", driven_.size());
+    driven_.initial_state(tracers_.x, tracers_.F);
   }
   Kokkos::deep_copy(particles_.x, hx);
   Kokkos::deep_copy(particles_.v, hv);
@@ -211,8 +187,7 @@ std::size_t MpmSolver::device_bytes() const {
                                 !std::is_same<GridScatter::internal_view_type, Grid>::value
                             ? static_cast<size_t>(ExecSpace().concurrency())
                             : 0;
-  const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * (12 * sizeof(Real) + 7 * sizeof(float)) +
-                              tracer_rest_sh_.span() * sizeof(float);
+  const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * 12 * sizeof(Real) + driven_.device_bytes();
   return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes;
 }
 
@@ -311,7 +286,7 @@ void MpmSolver::append_state(StateFrame& frame) const {
 
 void MpmSolver::append_gaussians(GaussianCloud& cloud) const {
   append_particle_gaussians(cloud);
-  if (tracers_.size() > 0) append_tracer_gaussians(cloud);
+  if (tracers_.size() > 0) driven_.append(cloud, tracers_.x, tracers_.F);
 }
 
 // Particles of objects that export them (shapes; splat objects with interior_gaussians), ghosts
@@ -347,38 +322,6 @@ void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
       }
       ++g;
     }
-  }
-}
-
-// The splat Gaussians the objects drive: original colour, opacity and extra properties; centre,
-// covariance and SH turned by the material.
-void MpmSolver::append_tracer_gaussians(GaussianCloud& cloud) const {
-  const GaussianCloud& src = *splat_;
-  const int nt = tracers_.size(), K = src.rest_per_gaussian();
-  Kokkos::View<float* [3], Device> log_scale("splatsim::mpm::tracer_scale", nt);
-  Kokkos::View<float* [4], Device> rot("splatsim::mpm::tracer_rot", nt);
-  Kokkos::View<float**, Device> sh("splatsim::mpm::tracer_sh", nt, K);
-  splat::drive_gaussians(ExecSpace(), tracers_.F, tracer_rest_scale_, tracer_rest_rot_, tracer_rest_sh_, src.sh_degree,
-                         sh_rotation_tables(), log_scale, rot, sh);
-  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), tracers_.x);
-  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
-  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
-  auto hsh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sh);
-  const size_t first = cloud.count;
-  cloud.resize(first + static_cast<size_t>(nt));
-  const int Kout = cloud.rest_per_gaussian();
-  for (int t = 0; t < nt; ++t) {
-    const size_t g = first + static_cast<size_t>(t), s = tracer_source_[static_cast<size_t>(t)];
-    for (int a = 0; a < 3; ++a) {
-      cloud.xyz[g * 3 + a] = static_cast<float>(hx(t, a));
-      cloud.f_dc[g * 3 + a] = src.f_dc[s * 3 + a];
-      cloud.scale[g * 3 + a] = hs(t, a);
-      cloud.normal[g * 3 + a] = src.normal[s * 3 + a];
-    }
-    for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(t, c);
-    cloud.opacity[g] = src.opacity[s];
-    for (int j = 0; j < K && j < Kout; ++j) cloud.f_rest[g * size_t(Kout) + size_t(j)] = hsh(t, j);
-    for (size_t e = 0; e < cloud.extras.size() && e < src.extras.size(); ++e) cloud.extras[e].values[g] = src.extras[e].values[s];
   }
 }
 

@@ -12,6 +12,7 @@
 #include "solvers/mpm/mpm_colliders.hpp"
 #include "solvers/mpm/mpm_setup.hpp"
 #include "solvers/solver.hpp"
+#include "splat/driven_gaussians.hpp"
 
 namespace splatsim {
 
@@ -55,7 +56,7 @@ class MpmSolver final : public Solver {
   const std::vector<ObjectRange>& objects() const { return objects_; }
   const mpm::Tracers<Real, Device>& tracers() const { return tracers_; }
   mpm::Tracers<Real, Device>& tracers() { return tracers_; }
-  const std::vector<std::uint32_t>& tracer_sources() const { return tracer_source_; }
+  const std::vector<std::uint32_t>& tracer_sources() const { return driven_.sources(); }
 
   // Per-stage wall time (fenced; for bench programs only, it serialises the stages).
   struct StageTimes {
@@ -77,12 +78,8 @@ class MpmSolver final : public Solver {
   // Driven splat Gaussians (allocated only when an object selects from a splat).
   mpm::Tracers<Real, Device> tracers_;
   std::shared_ptr<const GaussianCloud> splat_;
-  std::vector<std::uint32_t> tracer_source_;           // host: splat index of each tracer
-  Kokkos::View<float* [3], Device> tracer_rest_scale_;  // log sigma
-  Kokkos::View<float* [4], Device> tracer_rest_rot_;
-  Kokkos::View<float**, Device> tracer_rest_sh_;        // (N, 3K) f_rest order
+  DrivenGaussians driven_;  // their rest shapes and the export
   void append_particle_gaussians(GaussianCloud& cloud) const;
-  void append_tracer_gaussians(GaussianCloud& cloud) const;
   Real max_v2_ = 0;
   bool timing_ = false;
   StageTimes times_;

@@ -1,0 +1,326 @@
+#include "solvers/rigid/rigid_setup.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <Eigen/Eigenvalues>
+
+#include "rigid/dynamics.hpp"
+#include "rigid/mass_properties.hpp"
+#include "rigid/mjcf_loader.hpp"
+#include "rigid/urdf_loader.hpp"
+#include "splat/fill.hpp"
+#include "splat/selection.hpp"
+
+namespace splatsim {
+
+using rigid::ArticulationModel;
+using rigid::JointType;
+using rigid::M3;
+using rigid::V3;
+
+namespace {
+
+void quat_from_euler_deg(const Vec3d& deg, double* q) {
+  const std::array<double, 9> a = euler_xyz_deg_to_matrix(deg);
+  M3 R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R(i, j) = a[3 * i + j];
+  rigid::mat_to_quat(R, q);
+}
+
+ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::vector<std::string>& warnings) {
+  const std::string ext = std::filesystem::path(o.rigid.robot).extension().string();
+  try {
+    if (ext == ".urdf" || ext == ".URDF") {
+      rigid::UrdfLoadOptions opt;
+      opt.floating_base = o.rigid.floating_base;
+      rigid::UrdfLoadResult r = rigid::load_urdf(o.rigid.robot, opt);
+      if (!r.unsupported.empty()) {
+        std::string list;
+        for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
+        warnings.push_back(o.rigid.robot + ": skipped URDF elements: " + list);
+      }
+      return std::move(r.model);
+    }
+    if (ext == ".xml" || ext == ".mjcf" || ext == ".XML") {
+      if (o.rigid.floating_base)
+        throw InputError("floating_base is for URDF robots (an MJCF file gives its root a <freejoint>)");
+      rigid::MjcfLoadResult r = rigid::load_mjcf(o.rigid.robot);
+      if (!r.unsupported.empty()) {
+        std::string list;
+        for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
+        warnings.push_back(o.rigid.robot + ": skipped MJCF elements: " + list);
+      }
+      return std::move(r.model);
+    }
+  } catch (const SceneError&) {
+    throw;
+  } catch (const InputError& e) {
+    throw SceneError(o.rigid.robot_loc, key + ".robot", e.what());
+  }
+  throw SceneError(o.rigid.robot_loc, key + ".robot",
+                   "unknown robot file type \"" + ext + "\" (expected .urdf or an MJCF .xml)");
+}
+
+// A free (or, with `fixed`, welded) single-body articulation from a shape and a density.
+ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const std::string& key, rigid::Placement& at) {
+  ArticulationModel m = rigid::empty_world();
+  rigid::Link L;
+  L.parent = -1;
+  L.body = 1;
+  L.type = o.rigid.fixed ? JointType::Fixed : JointType::Free;
+  rigid::CollisionShape s;
+  s.link = 0;
+  s.friction = o.rigid.friction;
+  const double rho = o.material.density;
+  const Shape& sh = o.shape;
+  at.pos = V3{{sh.center[0], sh.center[1], sh.center[2]}};
+  quat_from_euler_deg(o.rigid.rotation_deg, at.quat);
+  switch (sh.kind) {
+    case ShapeKind::Box: {
+      const V3 h{{0.5 * sh.size[0], 0.5 * sh.size[1], 0.5 * sh.size[2]}};
+      L.mass = rho * sh.volume();
+      L.inertia = rigid::solid_box_inertia(L.mass, h);
+      s.type = rigid::ShapeType::Box;
+      s.size = h;
+      break;
+    }
+    case ShapeKind::Sphere:
+      L.mass = rho * sh.volume();
+      L.inertia = rigid::solid_sphere_inertia(L.mass, sh.radius);
+      s.type = rigid::ShapeType::Sphere;
+      s.size = V3{{sh.radius, 0, 0}};
+      break;
+    case ShapeKind::Cylinder: {
+      L.mass = rho * sh.volume();
+      // The cylinder's own z is the scene's axis: rotate z onto x or y where asked.
+      const double to_x[4] = {std::sqrt(0.5), 0, std::sqrt(0.5), 0}, to_y[4] = {std::sqrt(0.5), -std::sqrt(0.5), 0, 0};
+      const double* q = sh.axis == 0 ? to_x : sh.axis == 1 ? to_y : nullptr;
+      if (q)
+        for (int k = 0; k < 4; ++k) s.quat[k] = q[k];
+      const M3 Rs = rigid::quat_to_mat(s.quat);
+      L.inertia = Rs * rigid::solid_cylinder_inertia(L.mass, sh.radius, 0.5 * sh.height) * transpose(Rs);
+      s.type = rigid::ShapeType::Cylinder;
+      s.size = V3{{sh.radius, 0.5 * sh.height, 0}};
+      break;
+    }
+    case ShapeKind::Mesh: {
+      // The placed mesh is in world coordinates (rotation applied): the body frame is the
+      // world's axes at the centre of mass.
+      const rigid::MassProperties mp = rigid::mesh_mass_properties(mesh->mesh, rho, key + ".file " + sh.file);
+      L.mass = mp.mass;
+      L.inertia = mp.inertia;
+      at.pos = mp.com;
+      at.quat[0] = 1;
+      at.quat[1] = at.quat[2] = at.quat[3] = 0;
+      rigid::ShapeMesh sm;
+      sm.file = sh.file;
+      sm.scale = V3{{sh.scale, sh.scale, sh.scale}};
+      for (const auto& v : mesh->mesh.vertices) sm.vertices.push_back(V3{{v[0], v[1], v[2]}} - mp.com);
+      for (const auto& f : mesh->mesh.faces)
+        for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));
+      m.meshes.push_back(std::move(sm));
+      s.type = rigid::ShapeType::Mesh;
+      s.mesh = 0;
+      break;
+    }
+    default:
+      throw SceneError(o.loc, key + ".shape", "this shape cannot be a rigid body");
+  }
+  m.links.push_back(L);
+  m.link_names.push_back(L.type == JointType::Free ? "freejoint" : "weld");
+  m.body_names.push_back("body");
+  m.body_link.push_back(0);
+  m.shapes.push_back(s);
+  m.finalize_addresses();
+  if (L.type == JointType::Free) {
+    // The free joint carries the pose: the link itself sits at the world origin.
+    for (int k = 0; k < 3; ++k) m.qpos0[k] = 0;
+    m.qpos0[3] = 1;
+  }
+  return m;
+}
+
+// A free body from the splat: the Gaussians' enclosed volume is filled (SPEC 2, dx =
+// mpm.cell_size); the particles give the mass, centre of mass and inertia; the body axes are the
+// principal axes and its collision shape the box that bounds the particles in those axes
+// (half a particle spacing beyond the outermost ones).
+ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, rigid::Placement& at, RigidObjectInit& init) {
+  const ObjectSpec& o = scene.objects[static_cast<std::size_t>(id)];
+  FillOptions opt;
+  opt.cell_size = scene.mpm.cell_size;
+  opt.threshold = o.fill.threshold;
+  opt.spacing_cells = o.sample_spacing;
+  opt.seed = o.seed;
+  init.gaussians = assets.object_gaussians[static_cast<std::size_t>(id)];
+  const FillResult f = fill_gaussians(*assets.splat, init.gaussians, opt);
+  if (f.real_count < 4)
+    throw SceneError(o.select_loc, "object[" + std::to_string(id) + "].fill.threshold",
+                     "the selected Gaussians enclose " + std::to_string(f.real_count) +
+                         " particle(s) at mpm.cell_size: too few for a rigid body; lower the threshold or the cell size");
+  const double mp = o.material.density * f.volume / static_cast<double>(f.real_count);
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (std::size_t p = 0; p < f.real_count; ++p) c += Eigen::Vector3d(f.positions[p][0], f.positions[p][1], f.positions[p][2]);
+  c /= static_cast<double>(f.real_count);
+  // Each particle a cube of its volume: its own inertia m a^2 / 6 on the diagonal.
+  const double a = std::cbrt(f.volume / static_cast<double>(f.real_count));
+  Eigen::Matrix3d I = Eigen::Matrix3d::Identity() * (static_cast<double>(f.real_count) * mp * a * a / 6);
+  for (std::size_t p = 0; p < f.real_count; ++p) {
+    const Eigen::Vector3d r = Eigen::Vector3d(f.positions[p][0], f.positions[p][1], f.positions[p][2]) - c;
+    I += mp * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
+  Eigen::Matrix3d E = eig.eigenvectors();
+  if (E.determinant() < 0) E.col(2) = -E.col(2);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (std::size_t p = 0; p < f.real_count; ++p) {
+    const Eigen::Vector3d r = E.transpose() * (Eigen::Vector3d(f.positions[p][0], f.positions[p][1], f.positions[p][2]) - c);
+    lo = lo.cwiseMin(r);
+    hi = hi.cwiseMax(r);
+  }
+  ArticulationModel m = rigid::empty_world();
+  rigid::Link L;
+  L.parent = -1;
+  L.body = 1;
+  L.type = o.rigid.fixed ? JointType::Fixed : JointType::Free;
+  L.mass = mp * static_cast<double>(f.real_count);
+  for (int k = 0; k < 3; ++k) L.inertia(k, k) = eig.eigenvalues()[k];
+  rigid::CollisionShape s;
+  s.type = rigid::ShapeType::Box;
+  s.link = 0;
+  s.friction = o.rigid.friction;
+  for (int k = 0; k < 3; ++k) {
+    s.size[k] = 0.5 * (hi[k] - lo[k]) + 0.5 * f.spacing;
+    s.pos[k] = 0.5 * (hi[k] + lo[k]);
+  }
+  m.links.push_back(L);
+  m.link_names.push_back(L.type == JointType::Free ? "freejoint" : "weld");
+  m.body_names.push_back("body");
+  m.body_link.push_back(0);
+  m.shapes.push_back(s);
+  m.finalize_addresses();
+  if (L.type == JointType::Free) {
+    for (int k = 0; k < 3; ++k) m.qpos0[k] = 0;
+    m.qpos0[3] = 1;
+  }
+  for (int i = 0; i < 3; ++i) {
+    init.c0[i] = c[i];
+    for (int j = 0; j < 3; ++j) init.R0(i, j) = E(i, j);
+  }
+  at.pos = init.c0;
+  rigid::mat_to_quat(init.R0, at.quat);
+  return m;
+}
+
+// The hinge/slide link of `range` named `joint` (scene names, without the object prefix).
+int find_joint(const ArticulationModel& m, const rigid::ArticulationRange& r, const JointValue& j,
+               const std::string& key) {
+  std::string names;
+  for (int i = r.link_begin; i < r.link_end; ++i) {
+    const rigid::Link& L = m.links[i];
+    if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
+    const std::string n = m.link_names[i].substr(r.name.size() + 1);
+    if (n == j.joint) return i;
+    names += (names.empty() ? "" : ", ") + n;
+  }
+  throw SceneError(j.loc, key, "no hinge or slide joint named \"" + j.joint + "\" in this robot (it has: " +
+                                   (names.empty() ? std::string("none") : names) + ")");
+}
+
+}  // namespace
+
+RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids) {
+  RigidSetup s;
+  s.model = rigid::empty_world();
+  s.model.gravity = V3{{scene.sim.gravity[0], scene.sim.gravity[1], scene.sim.gravity[2]}};
+  for (int id : ids) {
+    const ObjectSpec& o = scene.objects[static_cast<std::size_t>(id)];
+    const std::string key = "object[" + std::to_string(id) + "]";
+    RigidObjectInit init;
+    init.scene_index = id;
+    rigid::Placement at;
+    ArticulationModel part;
+    if (!o.rigid.robot.empty()) {
+      part = load_robot(o, key, s.warnings);
+      at.pos = V3{{o.rigid.position[0], o.rigid.position[1], o.rigid.position[2]}};
+      quat_from_euler_deg(o.rigid.rotation_deg, at.quat);
+      if (o.rigid.friction >= 0)
+        for (rigid::CollisionShape& c : part.shapes) c.friction = o.rigid.friction;
+    } else if (o.from_splat) {
+      part = splat_body(scene, assets, id, at, init);
+    } else {
+      try {
+        part = shape_body(o, assets.object_meshes[static_cast<std::size_t>(id)].get(), key, at);
+      } catch (const SceneError&) {
+        throw;
+      } catch (const InputError& e) {
+        throw SceneError(o.loc, key + ".file", e.what());
+      }
+    }
+    init.range = rigid::append_articulation(s.model, part, at, o.name);
+    s.objects.push_back(std::move(init));
+  }
+  s.model.timestep = scene.rigid.dt > 0 ? scene.rigid.dt : scene.sim.max_dt;
+  s.qpos = s.model.qpos0;
+  s.qvel.assign(static_cast<std::size_t>(s.model.nv), 0.0);
+  s.pd.assign(static_cast<std::size_t>(s.model.nv), rigid::PdController{});
+
+  for (RigidObjectInit& init : s.objects) {
+    const ObjectSpec& o = scene.objects[static_cast<std::size_t>(init.scene_index)];
+    const std::string key = "object[" + std::to_string(init.scene_index) + "]";
+    const rigid::ArticulationRange& r = init.range;
+    for (const JointValue& j : o.rigid.initial) {
+      const rigid::Link& L = s.model.links[find_joint(s.model, r, j, key + ".initial." + j.joint)];
+      s.qpos[L.qadr] = j.value;
+    }
+    // Initial velocity of free roots (shape bodies, floating bases): linear in the world,
+    // angular in the body frame.
+    for (int i = r.link_begin; i < r.link_end; ++i) {
+      const rigid::Link& L = s.model.links[i];
+      if (L.type != JointType::Free) continue;
+      const M3 R = rigid::quat_to_mat(s.qpos.data() + L.qadr + 3);
+      const V3 w = rigid::mtv(R, V3{{o.rigid.angular_velocity[0], o.rigid.angular_velocity[1], o.rigid.angular_velocity[2]}});
+      for (int k = 0; k < 3; ++k) {
+        s.qvel[L.dadr + k] = o.velocity[k];
+        s.qvel[L.dadr + 3 + k] = w[k];
+      }
+    }
+    if (!o.rigid.controlled) continue;
+    init.gravity_compensation = o.rigid.gravity_compensation;
+    // Every hinge/slide joint of the robot is driven; gains per joint override the common one.
+    for (int i = r.link_begin; i < r.link_end; ++i) {
+      const rigid::Link& L = s.model.links[i];
+      if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
+      init.controlled_dofs.push_back(L.dadr);
+      rigid::PdController& pd = s.pd[L.dadr];
+      pd.kp = o.rigid.kp;
+      pd.kd = o.rigid.kd;
+      pd.q_target = s.qpos[L.qadr];
+    }
+    for (const JointValue& j : o.rigid.joint_kp)
+      s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kp." + j.joint)].dadr].kp = j.value;
+    for (const JointValue& j : o.rigid.joint_kd)
+      s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kd." + j.joint)].dadr].kd = j.value;
+    if (o.rigid.keyframes.empty()) continue;
+    std::vector<double> times, current;
+    std::vector<std::vector<double>> targets;
+    for (int d : init.controlled_dofs) current.push_back(s.pd[d].q_target);
+    for (std::size_t k = 0; k < o.rigid.keyframes.size(); ++k) {
+      const Keyframe& f = o.rigid.keyframes[k];
+      const std::string kk = key + ".controller.keyframe[" + std::to_string(k) + "].q.";
+      for (const JointValue& j : f.q) {  // joints a keyframe does not name keep their last target
+        const int d = s.model.links[find_joint(s.model, r, j, kk + j.joint)].dadr;
+        current[static_cast<std::size_t>(std::find(init.controlled_dofs.begin(), init.controlled_dofs.end(), d) -
+                                          init.controlled_dofs.begin())] = j.value;
+      }
+      times.push_back(f.time);
+      targets.push_back(current);
+    }
+    init.schedule = rigid::PdSchedule(std::move(times), std::move(targets));
+  }
+  return s;
+}
+
+}  // namespace splatsim

@@ -1,0 +1,273 @@
+#include "solvers/rigid/rigid_solver.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "rigid/dynamics.hpp"
+#include "rigid/integrator.hpp"
+#include "rigid/contact_sdf.hpp"
+#include "solvers/mpm/mpm_colliders.hpp"
+#include "solvers/registry.hpp"
+
+namespace splatsim {
+
+using rigid::M3;
+using rigid::V3;
+
+namespace {
+rigid::ContactParams contact_params(const RigidSettings& r) {
+  rigid::ContactParams p;
+  p.iterations = r.iterations;
+  p.tolerance = r.tolerance;
+  p.friction = r.friction;
+  p.restitution = r.restitution;
+  p.margin = r.margin;
+  p.erp = r.erp;
+  p.slop = r.slop;
+  p.ground = r.ground;
+  p.self_collision = r.self_collision;
+  p.correction = r.correction == "baumgarte" ? rigid::PositionCorrection::Baumgarte
+                 : r.correction == "none"    ? rigid::PositionCorrection::None
+                                             : rigid::PositionCorrection::SplitImpulse;
+  return p;
+}
+
+// The scene's [[collider]]s are static obstacles for rigid bodies too (their SDF, as for MPM).
+std::vector<rigid::StaticSdf> collider_statics(const Scene& scene, const Assets& assets) {
+  std::vector<rigid::StaticSdf> out;
+  for (std::size_t i = 0; i < scene.colliders.size(); ++i) {
+    const ColliderSpec& c = scene.colliders[i];
+    rigid::StaticSdf st;
+    if (c.shape.kind == ShapeKind::Mesh) {
+      SdfBakeOptions opt = rigid::default_shape_bake_options();
+      opt.resolution = c.resolution;
+      st = rigid::static_mesh_collider(assets.collider_meshes[i]->mesh, {}, opt);  // placed mesh: world frame
+    } else if (c.shape.kind == ShapeKind::Plane) {
+      const Shape& s = c.shape;
+      st.sdf = geometry::make_sdf_sampler<double, rigid::HostDevice>(
+          geometry::sdf_plane<double>(s.normal[0], s.normal[1], s.normal[2], s.center[0], s.center[1], s.center[2]));
+    } else {
+      st.sdf = geometry::make_sdf_sampler<double, rigid::HostDevice>(placed_analytic_sdf<double>(c.shape));
+    }
+    // slip: frictionless; friction: its coefficient; sticky: the rigid default.
+    st.friction = c.boundary == WallKind::Friction ? c.friction : c.boundary == WallKind::Slip ? 0.0 : -1.0;
+    st.name = c.name;
+    out.push_back(std::move(st));
+  }
+  return out;
+}
+
+rigid::Integrator integrator_of(const std::string& s) {
+  if (s == "semi_implicit_euler") return rigid::Integrator::SemiImplicitEuler;
+  return rigid::Integrator::ImplicitFast;
+}
+}  // namespace
+
+RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup setup)
+    : model_(std::move(setup.model)),
+      objects_(std::move(setup.objects)),
+      warnings_(std::move(setup.warnings)),
+      qpos_(std::move(setup.qpos)),
+      qvel_(std::move(setup.qvel)),
+      dt_cap_(scene.rigid.dt) {
+  for (const RigidObjectInit& o : objects_) object_names_.push_back(o.range.name);
+  stepper_ = std::make_unique<rigid::ContactStepper>(model_, contact_params(scene.rigid));
+  stepper_->integrator = integrator_of(scene.rigid.integrator);
+  stepper_->pd = std::move(setup.pd);
+  stepper_->statics = collider_statics(scene, assets);
+  fext_.assign(6 * static_cast<std::size_t>(model_.nlinks()), 0.0);
+  update_poses();
+  std::vector<std::uint32_t> sources;
+  for (std::size_t k = 0; k < objects_.size(); ++k)
+    for (std::uint32_t g : objects_[k].gaussians) {
+      sources.push_back(g);
+      driven_object_.push_back(static_cast<int>(k));
+      const float* x = assets.splat->xyz.data() + 3 * static_cast<std::size_t>(g);
+      driven_offset_.push_back(V3{{double(x[0]), double(x[1]), double(x[2])}} - objects_[k].c0);
+    }
+  if (!sources.empty()) {
+    driven_ = DrivenGaussians(assets.splat, std::move(sources));
+    driven_x_ = DrivenGaussians::Positions("splatsim::rigid::gaussian_x", driven_.size());
+    driven_F_ = DrivenGaussians::Deformations("splatsim::rigid::gaussian_F", driven_.size());
+  }
+}
+
+void RigidSolver::append_gaussians(GaussianCloud& cloud) const {
+  if (driven_.size() == 0) return;
+  // x = c(t) + R(t) R0^T (x0 - c0), F = R(t) R0^T: a rigid motion of every Gaussian.
+  std::vector<M3> Rrel(objects_.size());
+  for (std::size_t k = 0; k < objects_.size(); ++k)
+    if (!objects_[k].gaussians.empty())
+      Rrel[k] = st_[static_cast<std::size_t>(objects_[k].range.link_begin)].Rw * transpose(objects_[k].R0);
+  auto hx = Kokkos::create_mirror_view(driven_x_);
+  auto hF = Kokkos::create_mirror_view(driven_F_);
+  for (int t = 0; t < driven_.size(); ++t) {
+    const std::size_t k = static_cast<std::size_t>(driven_object_[static_cast<std::size_t>(t)]);
+    const V3 x = st_[static_cast<std::size_t>(objects_[k].range.link_begin)].pw + Rrel[k] * driven_offset_[static_cast<std::size_t>(t)];
+    for (int a = 0; a < 3; ++a) {
+      hx(t, a) = Real(x[a]);
+      for (int b = 0; b < 3; ++b) hF(t, a, b) = Real(Rrel[k](a, b));
+    }
+  }
+  Kokkos::deep_copy(driven_x_, hx);
+  Kokkos::deep_copy(driven_F_, hF);
+  driven_.append(cloud, driven_x_, driven_F_);
+}
+
+void RigidSolver::update_poses() { st_ = rigid::forward_kinematics(model_, qpos_); }
+
+double RigidSolver::stable_dt(double) const {
+  return dt_cap_ > 0 ? dt_cap_ : std::numeric_limits<double>::infinity();
+}
+
+void RigidSolver::advance_pre_coupling(double dt) {
+  // Gravity compensation: tau = g(q), the bias at rest, on the compensated robots' joints.
+  bool compensate = false;
+  for (const RigidObjectInit& o : objects_) compensate = compensate || o.gravity_compensation;
+  if (compensate) {
+    const std::vector<double> g = rigid::bias_forces(model_, qpos_, std::vector<double>(qvel_.size(), 0.0));
+    for (const RigidObjectInit& o : objects_)
+      if (o.gravity_compensation)
+        for (int d : o.controlled_dofs) stepper_->tau[static_cast<std::size_t>(d)] = g[static_cast<std::size_t>(d)];
+  }
+  // Targets at the end of the step: the implicit PD pulls towards where the script is at t + dt.
+  for (const RigidObjectInit& o : objects_) {
+    if (o.schedule.empty()) continue;
+    std::vector<double> q(o.controlled_dofs.size()), qd(o.controlled_dofs.size());
+    o.schedule.at(time_ + dt, q.data(), qd.data());
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      rigid::PdController& pd = stepper_->pd[static_cast<std::size_t>(o.controlled_dofs[i])];
+      pd.q_target = q[i];
+      pd.qd_target = qd[i];
+    }
+  }
+}
+
+void RigidSolver::advance_post_coupling(double dt) {
+  if (model_.nv > 0) {
+    stepper_->dt = dt;
+    stepper_->fext = fext_;
+    if (!stepper_->step(qpos_, qvel_)) failed_ = true;
+  }
+  std::fill(fext_.begin(), fext_.end(), 0.0);
+  time_ += dt;
+  update_poses();
+}
+
+void RigidSolver::check(double t, double dt) const {
+  auto fail = [&](const std::string& what, int link) {
+    std::string object = "?";
+    for (const RigidObjectInit& o : objects_)
+      if (link >= o.range.link_begin && link < o.range.link_end) object = o.range.name;
+    std::ostringstream os;
+    os << "rigid object \"" << object << "\", joint \"" << (link >= 0 ? model_.link_names[link] : "?") << "\": " << what
+       << " at t = " << t << " s (dt = " << dt << " s)";
+    throw NumericalError(os.str());
+  };
+  if (failed_) fail("the mass matrix is not positive definite", -1);
+  for (int i = 0; i < model_.nlinks(); ++i) {
+    const rigid::Link& L = model_.links[i];
+    for (int k = 0; k < L.nq; ++k)
+      if (!std::isfinite(qpos_[L.qadr + k])) fail("position is not finite", i);
+    for (int k = 0; k < L.nv; ++k)
+      if (!std::isfinite(qvel_[L.dadr + k])) fail("velocity is not finite", i);
+  }
+}
+
+int RigidSolver::link_index(const std::string& object, const std::string& link) const {
+  return model_.link_index(object + "/" + link);
+}
+
+void RigidSolver::link_pose(int link, V3& position, M3& rotation) const {
+  position = st_[static_cast<std::size_t>(link)].pw;
+  rotation = st_[static_cast<std::size_t>(link)].Rw;
+}
+
+V3 RigidSolver::point_velocity(int link, const V3& p) const {
+  std::vector<double> J(3 * static_cast<std::size_t>(model_.nv));
+  rigid::point_jacobian(model_, st_, link, p, J.data());
+  V3 v{{0, 0, 0}};
+  for (int r = 0; r < 3; ++r)
+    for (int d = 0; d < model_.nv; ++d) v[r] += J[static_cast<std::size_t>(r * model_.nv + d)] * qvel_[d];
+  return v;
+}
+
+void RigidSolver::apply_force(int link, const V3& f, const V3& p, const V3& torque) {
+  // To the link frame at its origin: [R^T (torque + (p - o) x f); R^T f].
+  const rigid::LinkState& s = st_[static_cast<std::size_t>(link)];
+  const V3 n = rigid::mtv(s.Rw, torque + cross(p - s.pw, f)), fl = rigid::mtv(s.Rw, f);
+  double* w = fext_.data() + 6 * static_cast<std::size_t>(link);
+  for (int k = 0; k < 3; ++k) {
+    w[k] += n[k];
+    w[3 + k] += fl[k];
+  }
+}
+
+void RigidSolver::append_state(StateFrame& frame) const {
+  // Per object: one row per body (world origin, origin velocity, rotation as F), plus the
+  // object's joint positions and velocities.
+  for (const RigidObjectInit& o : objects_) {
+    ObjectState s;
+    s.name = o.range.name;
+    s.solver = "rigid";
+    for (int b = o.range.body_begin; b < o.range.body_end; ++b) {
+      const int link = model_.body_link[static_cast<std::size_t>(b)];
+      if (link < 0) continue;
+      const rigid::LinkState& ls = st_[static_cast<std::size_t>(link)];
+      const V3 v = point_velocity(link, ls.pw);
+      for (int k = 0; k < 3; ++k) {
+        s.x.push_back(ls.pw[k]);
+        s.v.push_back(v[k]);
+      }
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) s.F.push_back(ls.Rw(i, j));
+      s.body_names.push_back(model_.body_names[static_cast<std::size_t>(b)].substr(o.range.name.size() + 1));
+      ++s.count;
+    }
+    s.qpos.assign(qpos_.begin() + o.range.q_begin, qpos_.begin() + o.range.q_end);
+    s.qvel.assign(qvel_.begin() + o.range.v_begin, qvel_.begin() + o.range.v_end);
+    frame.objects.push_back(std::move(s));
+  }
+}
+
+EnergyBudget RigidSolver::energy() const {
+  EnergyBudget e;
+  if (model_.nv == 0) return e;
+  e.kinetic = rigid::kinetic_energy(model_, qpos_, qvel_);
+  e.potential = rigid::potential_energy(model_, qpos_);  // gravity and joint springs
+  return e;
+}
+
+std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int>& objects) {
+  std::vector<std::string> e = {"integrator:" + scene.rigid.integrator, "contacts:pgs"};
+  bool robot = false, body = false, control = false;
+  for (int i : objects) {
+    const ObjectSpec& o = scene.objects[static_cast<std::size_t>(i)];
+    (o.rigid.robot.empty() ? body : robot) = true;
+    control = control || o.rigid.controlled;
+  }
+  if (robot) e.push_back("articulations");
+  if (body) e.push_back("rigid_bodies");
+  for (int i : objects)
+    if (scene.objects[static_cast<std::size_t>(i)].from_splat) {
+      e.push_back("splat_bodies");
+      break;
+    }
+  if (control) e.push_back("pd_control");
+  if (scene.rigid.ground) e.push_back("ground_plane");
+  return e;
+}
+
+void register_rigid_solver(SolverRegistry& registry) {
+  SolverInfo info;
+  info.name = "rigid";
+  info.description = "articulated rigid bodies in reduced coordinates (CRBA, implicit-fast, LTDL, PGS contacts)";
+  info.effects = rigid_effects;
+  info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
+    return std::make_unique<RigidSolver>(scene, assets, prepare_rigid_objects(scene, assets, objects));
+  };
+  registry.add(std::move(info));
+}
+
+}  // namespace splatsim

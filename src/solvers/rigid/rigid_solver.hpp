@@ -1,0 +1,84 @@
+#pragma once
+// Articulated rigid-body driver (SPEC 5.1): every robot and rigid shape body of a scene in one
+// reduced-coordinate model (a forest rooted at the world), stepped by the contact stepper
+// (rigid/contacts.hpp): forward dynamics with the PD controllers, then PGS on contacts and
+// joint limits. Host code: one scene's handful of articulations is latency-bound; the batched
+// Kokkos path for many independent copies is rigid/batch.hpp.
+//
+// Coupling interface (the couplers of a later issue use exactly this): between
+// advance_pre_coupling and advance_post_coupling a coupler reads link poses and point
+// velocities and adds wrenches with apply_force; the step in advance_post_coupling applies the
+// accumulated wrenches over dt and clears them.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rigid/contacts.hpp"
+#include "solvers/rigid/rigid_setup.hpp"
+#include "solvers/solver.hpp"
+#include "splat/driven_gaussians.hpp"
+
+namespace splatsim {
+
+class RigidSolver final : public Solver {
+ public:
+  RigidSolver(const Scene& scene, const Assets& assets, RigidSetup setup);
+
+  std::string name() const override { return "rigid"; }
+  std::size_t particle_count() const override { return 0; }
+  // The model and state are host memory; the Gaussians that bodies carry are on the device.
+  std::size_t device_bytes() const override {
+    return driven_.device_bytes() + static_cast<std::size_t>(driven_.size()) * 12 * sizeof(Real);
+  }
+  double stable_dt(double cfl) const override;
+  void advance_pre_coupling(double dt) override;   // PD targets for the end of the step
+  void advance_post_coupling(double dt) override;  // the step, with the couplers' wrenches
+  void check(double t, double dt) const override;
+  void append_state(StateFrame& frame) const override;
+  void append_gaussians(GaussianCloud& cloud) const override;  // bodies made of splat Gaussians
+  EnergyBudget energy() const override;
+  std::vector<std::string> warnings() const override { return warnings_; }
+
+  // ---- coupling interface
+  const rigid::ArticulationModel& model() const { return model_; }
+  // Combined-model link index of `link` (its name in the robot file; "freejoint" for a shape
+  // body) of scene object `object`, or -1.
+  int link_index(const std::string& object, const std::string& link) const;
+  // World pose of a link's frame and the world velocity of a point fixed to it.
+  void link_pose(int link, rigid::V3& position, rigid::M3& rotation) const;
+  rigid::V3 point_velocity(int link, const rigid::V3& point) const;
+  // Adds a world-frame force f (N) acting at the world point p, and a pure torque (N m), to
+  // link `link` for the next step.
+  void apply_force(int link, const rigid::V3& f, const rigid::V3& p, const rigid::V3& torque = rigid::V3{{0, 0, 0}});
+
+  const std::vector<double>& qpos() const { return qpos_; }
+  const std::vector<double>& qvel() const { return qvel_; }
+  const std::vector<RigidObjectInit>& objects() const { return objects_; }
+  const rigid::ContactStepper& stepper() const { return *stepper_; }
+  double time() const { return time_; }
+
+ private:
+  rigid::ArticulationModel model_;
+  std::vector<RigidObjectInit> objects_;
+  std::vector<std::string> object_names_;
+  std::vector<std::string> warnings_;
+  std::unique_ptr<rigid::ContactStepper> stepper_;
+  std::vector<double> qpos_, qvel_;
+  std::vector<double> fext_;  // 6 per link, link frame at its origin, [torque; force]
+  std::vector<rigid::LinkState> st_;  // link poses at qpos_
+  // Splat Gaussians riding rigid bodies: per Gaussian its link and offset from the body's
+  // centre of mass at the start (world axes); per body the start rotation R0.
+  DrivenGaussians driven_;
+  std::vector<int> driven_object_;
+  std::vector<rigid::V3> driven_offset_;
+  mutable DrivenGaussians::Positions driven_x_;
+  mutable DrivenGaussians::Deformations driven_F_;
+  double dt_cap_ = 0;
+  double time_ = 0;
+  bool failed_ = false;
+  void update_poses();
+};
+
+std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int>& objects);
+
+}  // namespace splatsim

@@ -1,0 +1,415 @@
+// Rigid objects in scenes (issue 5): mesh mass properties, assembling several articulations
+// into one model, keyframed PD targets, the scene keys and the rigid solver in the World loop
+// (resting, free flight, scripted robot, the couplers' force input), and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "plan/plan.hpp"
+#include "rigid/assemble.hpp"
+#include "rigid/dynamics.hpp"
+#include "rigid/mass_properties.hpp"
+#include "rigid/mjcf_loader.hpp"
+#include "rigid/pd_schedule.hpp"
+#include "rigid/urdf_loader.hpp"
+#include "scene/scene.hpp"
+#include "solvers/rigid/rigid_solver.hpp"
+#include "support/test_meshes.hpp"
+#include "world/world.hpp"
+
+using namespace splatsim;
+using rigid::M3;
+using rigid::V3;
+
+namespace {
+const std::string kShared = SPLATSIM_SHARED_DIR;
+const std::string kIiwa = kShared + "/data/robots/pybullet_kuka_iiwa/model.urdf";
+const std::string kAcrobot = kShared + "/data/robots/dm_control_acrobot/acrobot.xml";
+
+struct SceneRun {
+  Scene scene;
+  Plan plan;
+  Assets assets;
+  std::unique_ptr<World> world;
+  explicit SceneRun(const std::string& text, const std::string& path = "rigid_test.toml") {
+    scene = parse_scene(text, path);
+    plan = make_plan(scene, SolverRegistry::builtin());
+    assets = load_assets(scene);
+    world = std::make_unique<World>(scene, assets, plan);
+  }
+  RigidSolver& rigid() { return *dynamic_cast<RigidSolver*>(world->find("rigid")); }
+};
+
+std::string header(double duration, const std::string& rigid_extra = "", const std::string& gravity = "[0, 0, -9.81]") {
+  return "[simulation]\nduration = " + std::to_string(duration) + "\nfps = 10\nmax_dt = 2e-3\ngravity = " + gravity +
+         "\n[rigid]\n" + rigid_extra + "\n";
+}
+
+double max_abs_diff(const M3& a, const M3& b) {
+  double e = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) e = std::max(e, std::abs(a(i, j) - b(i, j)));
+  return e;
+}
+}  // namespace
+
+TEST(RigidScene, MeshMassPropertiesMatchSolids) {
+  // A box mesh off the origin: exact volume, centre of mass and inertia.
+  const V3 h{{0.3, 0.2, 0.1}};
+  const TriMesh box = test::box_mesh({h[0], h[1], h[2]}, {1.0, -2.0, 0.5});
+  const rigid::MassProperties mp = rigid::mesh_mass_properties(box, 800, "box");
+  const double vol = 8 * h[0] * h[1] * h[2];
+  EXPECT_NEAR(mp.volume, vol, 1e-14);
+  EXPECT_NEAR(mp.mass, 800 * vol, 1e-11);
+  EXPECT_NEAR(mp.com[0], 1.0, 1e-14);
+  EXPECT_NEAR(mp.com[1], -2.0, 1e-14);
+  EXPECT_NEAR(mp.com[2], 0.5, 1e-14);
+  EXPECT_LT(max_abs_diff(mp.inertia, rigid::solid_box_inertia(mp.mass, h)), 1e-13);
+  // A fine icosphere tends to the solid sphere (polyhedron inside the sphere: a little less).
+  const TriMesh ball = test::icosphere(5, 0.25);
+  const rigid::MassProperties ms = rigid::mesh_mass_properties(ball, 1000, "ball");
+  const double m_exact = 1000 * 4.0 / 3.0 * M_PI * std::pow(0.25, 3);
+  EXPECT_NEAR(ms.mass / m_exact, 1.0, 2e-3);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(ms.inertia(k, k) / (0.4 * m_exact * 0.0625), 1.0, 4e-3);
+  EXPECT_LT(std::abs(ms.inertia(0, 1)) + std::abs(ms.inertia(0, 2)) + std::abs(ms.inertia(1, 2)), 1e-9);
+  // Inside-out or open surfaces have no mass.
+  TriMesh flipped = box;
+  for (auto& f : flipped.faces) std::swap(f[1], f[2]);
+  EXPECT_THROW(rigid::mesh_mass_properties(flipped, 800, "flipped"), InputError);
+}
+
+TEST(RigidScene, AssembledModelsKeepTheirDynamics) {
+  // Two acrobots in one model: FK of each placed copy, and a block-diagonal mass matrix whose
+  // blocks are the single acrobot's.
+  const rigid::ArticulationModel a = rigid::load_mjcf(kAcrobot).model;
+  rigid::ArticulationModel w = rigid::empty_world();
+  rigid::Placement p1, p2;
+  p1.pos = V3{{1, 0, 0}};
+  p2.pos = V3{{0, 2, 0.5}};
+  const double s = std::sqrt(0.5);
+  p2.quat[0] = s;
+  p2.quat[3] = s;  // 90 degrees about z
+  const rigid::ArticulationRange r1 = rigid::append_articulation(w, a, p1, "one");
+  const rigid::ArticulationRange r2 = rigid::append_articulation(w, a, p2, "two");
+  ASSERT_EQ(w.nv, 2 * a.nv);
+  EXPECT_EQ(r2.v_begin, a.nv);
+  EXPECT_EQ(w.link_index("two/" + a.link_names[1]), r2.link_begin + 1);
+  std::vector<double> q = {0.3, -0.7, -1.1, 0.4};
+  const std::vector<double> M = rigid::mass_matrix(w, q);
+  const std::vector<double> Ma = rigid::mass_matrix(a, {0.3, -0.7}), Mb = rigid::mass_matrix(a, {-1.1, 0.4});
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(M[i * 4 + j], Ma[i * 2 + j], 1e-14);
+      EXPECT_NEAR(M[(i + 2) * 4 + j + 2], Mb[i * 2 + j], 1e-14);
+      EXPECT_EQ(M[i * 4 + j + 2], 0.0);
+    }
+  // The second copy's tip: the single model's tip rotated 90 degrees about z and moved.
+  const auto st = rigid::forward_kinematics(w, q);
+  const auto sa = rigid::forward_kinematics(a, {-1.1, 0.4});
+  const V3 tip = st[r2.link_end - 1].pw, ta = sa[a.nlinks() - 1].pw;
+  EXPECT_NEAR(tip[0], -ta[1], 1e-14);
+  EXPECT_NEAR(tip[1], 2 + ta[0], 1e-14);
+  EXPECT_NEAR(tip[2], 0.5 + ta[2], 1e-14);
+}
+
+TEST(RigidScene, PdScheduleInterpolatesAndHolds) {
+  const rigid::PdSchedule s({0.5, 1.5}, {{0.0, 1.0}, {2.0, -1.0}});
+  double q[2], qd[2];
+  s.at(0.0, q, qd);
+  EXPECT_EQ(q[0], 0.0);
+  EXPECT_EQ(qd[0], 0.0);
+  s.at(1.0, q, qd);
+  EXPECT_DOUBLE_EQ(q[0], 1.0);
+  EXPECT_DOUBLE_EQ(q[1], 0.0);
+  EXPECT_DOUBLE_EQ(qd[0], 2.0);
+  EXPECT_DOUBLE_EQ(qd[1], -2.0);
+  s.at(9.0, q, qd);
+  EXPECT_EQ(q[1], -1.0);
+  EXPECT_EQ(qd[1], 0.0);
+}
+
+TEST(RigidScene, BoxDroppedOnGroundComesToRest) {
+  SceneRun run(header(2.0) + R"(
+[[object]]
+name = "crate"
+solver = "rigid"
+shape = "box"
+center = [0.2, 0.3, 0.4]
+size = [0.2, 0.3, 0.1]
+rotation = [0, 0, 30]
+[object.material]
+density = 600
+)");
+  EXPECT_EQ(run.plan.solvers.size(), 1u);  // no MPM solver is built for a rigid-only scene
+  EXPECT_EQ(run.world->find("mpm"), nullptr);
+  run.world->advance_to(2.0);
+  const RigidSolver& r = run.rigid();
+  const auto& q = r.qpos();
+  EXPECT_NEAR(q[2], 0.05, 1e-3);  // resting on its 0.1 m side
+  EXPECT_NEAR(q[0], 0.2, 1e-6);   // dropped flat: no sideways motion
+  double v = 0;
+  for (double x : r.qvel()) v = std::max(v, std::abs(x));
+  EXPECT_LT(v, 1e-3);
+  // Its yaw is kept: quaternion about z by 30 degrees.
+  EXPECT_NEAR(std::abs(q[6]), std::sin(M_PI / 12), 1e-6);
+  const StateFrame f = run.world->state(1);
+  ASSERT_EQ(f.objects.size(), 1u);
+  EXPECT_EQ(f.objects[0].count, 1u);
+  EXPECT_EQ(f.objects[0].qpos.size(), 7u);
+}
+
+TEST(RigidScene, FreeFlightConservesMomentumAndEnergy) {
+  // No gravity, no ground: a spinning, moving cylinder keeps its linear momentum exactly; its
+  // energy and world angular momentum drift at first order in dt (the explicit gyroscopic
+  // term of semi-implicit Euler), so halving dt halves the drift.
+  double drift_L[2], drift_E[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::string dt = k == 0 ? "2e-3" : "1e-3";
+    SceneRun run(header(1.0, "ground = false\nintegrator = \"semi_implicit_euler\"\ndt = " + dt, "[0, 0, 0]") + R"(
+[[object]]
+name = "can"
+solver = "rigid"
+shape = "cylinder"
+center = [0, 0, 1]
+radius = 0.05
+height = 0.3
+axis = "x"
+velocity = [1.5, -0.5, 0.25]
+angular_velocity = [0.3, 2.0, -1.0]
+[object.material]
+density = 2700
+)");
+    auto angular_momentum = [&]() {  // R I w_body
+      const auto& q = run.rigid().qpos();
+      const auto& v = run.rigid().qvel();
+      const M3 R = rigid::quat_to_mat(q.data() + 3);
+      return R * (run.rigid().model().links[0].inertia * V3{{v[3], v[4], v[5]}});
+    };
+    const double e0 = run.world->energy().kinetic;
+    const V3 L0 = angular_momentum();
+    run.world->advance_to(1.0);
+    const auto& q = run.rigid().qpos();
+    EXPECT_NEAR(q[0], 1.5, 1e-12);
+    EXPECT_NEAR(q[1], -0.5, 1e-12);
+    EXPECT_NEAR(q[2], 1.25, 1e-12);
+    drift_E[k] = std::abs(run.world->energy().kinetic / e0 - 1);
+    drift_L[k] = norm(angular_momentum() - L0) / norm(L0);
+  }
+  std::printf("free flight drift, dt 2 ms / 1 ms: energy %.2e / %.2e, angular momentum %.2e / %.2e\n", drift_E[0],
+              drift_E[1], drift_L[0], drift_L[1]);
+  EXPECT_LT(drift_E[0], 1e-5);
+  EXPECT_LT(drift_L[0], 1e-3);
+  EXPECT_NEAR(drift_L[0] / drift_L[1], 2.0, 0.3);  // first order
+}
+
+TEST(RigidScene, CouplerForceCancelsGravityAndTorqueSpins) {
+  SceneRun run(header(0.5, "ground = false") + R"(
+[[object]]
+name = "ball"
+solver = "rigid"
+shape = "sphere"
+center = [0, 0, 1]
+radius = 0.1
+[object.material]
+density = 1000
+)");
+  RigidSolver& r = run.rigid();
+  const int link = r.link_index("ball", "freejoint");
+  ASSERT_GE(link, 0);
+  const double m = 1000 * 4.0 / 3.0 * M_PI * 1e-3;
+  const double I = 0.4 * m * 0.01;
+  // Each substep a coupler holds it up through its centre and adds a torque about z.
+  for (int s = 0; s < 100; ++s) {
+    r.advance_pre_coupling(1e-3);
+    V3 x;
+    M3 R;
+    r.link_pose(link, x, R);
+    r.apply_force(link, V3{{0, 0, m * 9.81}}, x, V3{{0, 0, 0.01}});
+    r.advance_post_coupling(1e-3);
+  }
+  EXPECT_NEAR(r.qpos()[2], 1.0, 1e-12);
+  EXPECT_NEAR(r.qvel()[2], 0.0, 1e-12);
+  EXPECT_NEAR(r.qvel()[5], 0.01 / I * 0.1, 1e-9);  // omega_z = tau t / I
+  // An off-centre force: the same linear acceleration and a torque r x f.
+  r.advance_pre_coupling(1e-3);
+  V3 x;
+  M3 R;
+  r.link_pose(link, x, R);
+  const double w0 = r.qvel()[4];
+  r.apply_force(link, V3{{0, 0, m * 9.81}}, x, V3{{0, 0, 0}});
+  r.apply_force(link, V3{{0, 0, 1.0}}, x + V3{{0.1, 0, 0}});
+  r.advance_post_coupling(1e-3);
+  EXPECT_NEAR(r.qvel()[2], 1.0 / m * 1e-3, 1e-12);
+  // torque about -y: r x f = (0.1, 0, 0) x (0, 0, 1) = (0, -0.1, 0), in the body frame after the spin
+  EXPECT_NEAR(std::hypot(r.qvel()[3], r.qvel()[4] - w0), 0.1 / I * 1e-3, 1e-9);
+}
+
+std::string arm_scene(bool compensate) {
+  return header(2.0, "integrator = \"implicit_fast\"\nself_collision = false\nground = false") + R"(
+[[object]]
+name = "arm"
+solver = "rigid"
+robot = ")" + kIiwa + R"("
+position = [0, 0, 0]
+[object.initial]
+lbr_iiwa_joint_2 = 0.3
+[object.controller]
+kp = 800
+kd = 60
+gravity_compensation = )" + (compensate ? "true" : "false") + R"(
+[[object.controller.keyframe]]
+time = 0.0
+q = { lbr_iiwa_joint_2 = 0.3 }
+[[object.controller.keyframe]]
+time = 1.0
+q = { lbr_iiwa_joint_2 = -0.4, lbr_iiwa_joint_4 = 1.0 }
+)";
+}
+
+TEST(RigidScene, KeyframedArmTracksItsScript) {
+  for (bool compensate : {false, true}) {
+    SceneRun run(arm_scene(compensate));
+    RigidSolver& r = run.rigid();
+    run.world->advance_to(2.0);
+    const int j2 = r.link_index("arm", "lbr_iiwa_joint_2"), j4 = r.link_index("arm", "lbr_iiwa_joint_4");
+    ASSERT_GE(j2, 0);
+    ASSERT_GE(j4, 0);
+    const int d2 = r.model().links[j2].dadr, d4 = r.model().links[j4].dadr;
+    const double e2 = -0.4 - r.qpos()[r.model().links[j2].qadr], e4 = 1.0 - r.qpos()[r.model().links[j4].qadr];
+    if (compensate) {
+      EXPECT_LT(std::abs(e2), 1e-4);
+      EXPECT_LT(std::abs(e4), 1e-4);
+    } else {
+      // At rest the PD torque holds gravity: kp (q* - q) = g(q), joint by joint.
+      const std::vector<double> g = rigid::bias_forces(r.model(), r.qpos(), std::vector<double>(r.qvel().size(), 0.0));
+      EXPECT_GT(std::abs(e2), 0.01);  // it does sag
+      EXPECT_NEAR(800 * e2, g[d2], 1e-3 * std::abs(g[d2]) + 1e-3);
+      EXPECT_NEAR(800 * e4, g[d4], 1e-3 * std::abs(g[d4]) + 1e-3);
+    }
+    const StateFrame f = run.world->state(20);
+    ASSERT_EQ(f.objects.size(), 1u);
+    EXPECT_EQ(f.objects[0].qpos.size(), 7u);
+    EXPECT_GE(f.objects[0].count, 7u);
+  }
+}
+
+TEST(RigidScene, BadRigidInputNamesTheKey) {
+  auto error_of = [](const std::string& text) {
+    try {
+      SceneRun run(text);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string arm = "[[object]]\nname = \"arm\"\nsolver = \"rigid\"\nrobot = \"" + kIiwa + "\"\n";
+  EXPECT_NE(error_of(header(0.1) + arm + "[object.initial]\nelbow = 0.3\n").find("object[0].initial.elbow: no hinge or slide joint named \"elbow\""),
+            std::string::npos);
+  EXPECT_NE(error_of(header(0.1) + "[[object]]\nname = \"a\"\nsolver = \"rigid\"\nrobot = \"missing.urdf\"\n").find("object[0].robot"),
+            std::string::npos);
+  EXPECT_NE(error_of(header(0.1) + "[[object]]\nname = \"b\"\nsolver = \"rigid\"\nshape = \"box\"\ncenter = [0, 0, 1]\nsize = [1, 1, 1]\n")
+                .find("object[0].material: missing required key"),
+            std::string::npos);
+  EXPECT_NE(error_of(header(0.1) + arm + "center = [0, 0, 0]\n").find("object[0].center: not allowed with `robot`"),
+            std::string::npos);
+  EXPECT_NE(error_of(header(0.1, "integrator = \"verlet\"") + arm).find("rigid.integrator: must be one of"),
+            std::string::npos);
+  EXPECT_NE(error_of(header(0.1) + arm + "[object.controller]\nkp = 10\n[[object.controller.keyframe]]\ntime = 1\nq = {}\n"
+                                         "[[object.controller.keyframe]]\ntime = 0.5\nq = {}\n")
+                .find("keyframes must be in increasing time"),
+            std::string::npos);
+}
+
+namespace {
+std::string donut_body(const std::string& rigid_extra, const std::string& body_extra, const std::string& gravity) {
+  return header(0.5, rigid_extra, gravity) + R"(
+[mpm]
+cell_size = 0.01
+[splat]
+file = ")" + kShared + R"(/data/gs/gshairlod_donut_fused.ply"
+[[object]]
+name = "donut"
+solver = "rigid"
+)" + body_extra + R"(
+[object.select]
+shape = "box"
+center = [0, 0, 0.05]
+size = [0.4, 0.4, 0.3]
+[object.material]
+density = 900
+)";
+}
+}  // namespace
+
+TEST(RigidScene, SplatBodyCarriesItsGaussiansRigidly) {
+  // Spinning and flying in zero gravity: every Gaussian keeps its distance to every other
+  // (sampled pairs), its scales (a rotation does not stretch), and the body's centre moves
+  // in a straight line.
+  SceneRun run(donut_body("ground = false", "velocity = [0.2, 0, 0.1]\nangular_velocity = [1.0, 3.0, -2.0]", "[0, 0, 0]"));
+  const GaussianCloud g0 = run.world->gaussians();
+  const auto& sel = run.assets.object_gaussians[0];
+  ASSERT_EQ(g0.count, sel.size());
+  ASSERT_GT(g0.count, 1000u);
+  // Frame 0 is the splat as it was.
+  double e0 = 0;
+  for (std::size_t i = 0; i < g0.count; ++i)
+    for (int a = 0; a < 3; ++a) e0 = std::max(e0, double(std::abs(g0.xyz[3 * i + a] - run.assets.splat->xyz[3 * sel[i] + a])));
+  EXPECT_LT(e0, 1e-6);
+  run.world->advance_to(0.5);
+  const GaussianCloud g1 = run.world->gaussians();
+  double dist_err = 0, scale_err = 0;
+  for (std::size_t i = 0; i + 97 < g0.count; i += 13) {
+    const std::size_t j = i + 97;
+    double d0 = 0, d1 = 0;
+    for (int a = 0; a < 3; ++a) {
+      d0 += std::pow(g0.xyz[3 * i + a] - g0.xyz[3 * j + a], 2);
+      d1 += std::pow(g1.xyz[3 * i + a] - g1.xyz[3 * j + a], 2);
+      scale_err = std::max(scale_err, double(std::abs(g1.scale[3 * i + a] - g0.scale[3 * i + a])));
+    }
+    dist_err = std::max(dist_err, std::abs(std::sqrt(d1) - std::sqrt(d0)));
+  }
+  EXPECT_LT(dist_err, 2e-6);   // m, float storage
+  EXPECT_LT(scale_err, 1e-4);  // log sigma (the eigen-decomposition of R S^2 R^T in float)
+  const RigidSolver& r = run.rigid();
+  const auto& q = r.qpos();
+  const RigidObjectInit& o = r.objects()[0];
+  EXPECT_NEAR(q[0], o.c0[0] + 0.1, 1e-12);
+  EXPECT_NEAR(q[2], o.c0[2] + 0.05, 1e-12);
+  // Mass from the fill: density x enclosed volume, a torus's worth (a few hundred grams).
+  EXPECT_GT(r.model().links[0].mass, 0.05);
+  EXPECT_LT(r.model().links[0].mass, 5.0);
+}
+
+TEST(RigidScene, SplatBodyFallsAndRestsOnTheGround) {
+  // The floor is a plane [[collider]] 10 cm below the donut (the scene's colliders are
+  // obstacles for rigid bodies too); the default ground is off.
+  SceneRun run(donut_body("ground = false", "", "[0, 0, -9.81]") + R"(
+[[collider]]
+name = "floor"
+shape = "plane"
+center = [0, 0, -0.1]
+boundary = "friction"
+friction = 0.8
+)");
+  const RigidSolver& r = run.rigid();
+  const double z0 = r.qpos()[2];
+  run.world->advance_to(0.5);
+  // Lands on its bounding box: the centre ends at the box's half height above z = 0.
+  const rigid::CollisionShape& box = r.model().shapes[0];
+  const M3 R = rigid::quat_to_mat(r.qpos().data() + 3);
+  double lowest = 1e9;
+  for (int c = 0; c < 8; ++c) {
+    const V3 l{{(c & 1 ? 1 : -1) * box.size[0], (c & 2 ? 1 : -1) * box.size[1], (c & 4 ? 1 : -1) * box.size[2]}};
+    lowest = std::min(lowest, (V3{{r.qpos()[0], r.qpos()[1], r.qpos()[2]}} + R * (box.pos + l))[2]);
+  }
+  EXPECT_LT(r.qpos()[2], z0);
+  EXPECT_NEAR(lowest, -0.1, 2e-3);
+  double v = 0;
+  for (double x : r.qvel()) v = std::max(v, std::abs(x));
+  EXPECT_LT(v, 0.05);
+}
