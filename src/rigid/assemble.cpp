@@ -1,5 +1,7 @@
 #include "rigid/assemble.hpp"
 
+#include <algorithm>
+
 #include "rigid/dynamics.hpp"
 #include "rigid/integrator.hpp"
 
@@ -50,7 +52,10 @@ ArticulationRange append_articulation(ArticulationModel& world, const Articulati
     s.name = prefix + "/" + s.name;
     world.sites.push_back(s);
   }
+  int group = 0;  // a fresh collision group for this articulation
+  for (const CollisionShape& s : world.shapes) group = std::max(group, s.group + 1);
   for (CollisionShape s : m.shapes) {
+    s.group = group;
     if (s.link < 0) place(base, s.pos, s.quat);
     else s.link += link0;
     if (s.mesh >= 0) s.mesh += mesh0;

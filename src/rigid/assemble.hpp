@@ -28,7 +28,8 @@ struct Placement {
 // Appends `m` to `world`: links, bodies, sites, shapes and meshes renumbered; link and body
 // names prefixed "prefix/". Links attached to the world are placed by `base` (a free root's
 // qpos0 pose is transformed instead, as its joint carries the world pose); world-fixed shapes
-// (link -1) are placed by `base` too. world.gravity, timestep and ground are left as they are
+// (link -1) are placed by `base` too. Its shapes get a collision group of their own (so
+// `self_collision = false` means within one articulation). world.gravity, timestep and ground are left as they are
 // (the scene decides them).
 ArticulationRange append_articulation(ArticulationModel& world, const ArticulationModel& m, const Placement& base,
                                       const std::string& prefix);

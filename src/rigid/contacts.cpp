@@ -149,11 +149,16 @@ std::vector<std::array<int, 2>> collision_pairs(const ArticulationModel& m, cons
     for (std::size_t j = i + 1; j < shapes.size(); ++j) {
       const CollisionShape &a = shapes[i], &b = shapes[j];
       if (a.link == b.link) continue;
-      if (!p.self_collision && a.link >= 0 && b.link >= 0) continue;
+      if (!p.self_collision && a.group == b.group && a.link >= 0 && b.link >= 0) continue;  // within one articulation
       if (!bitmasks_meet(a.contype, a.conaffinity, b.contype, b.conaffinity)) continue;
       const int ba = body_of(a.link), bb = body_of(b.link), wa = weld[ba], wb = weld[bb];
       if (wa == wb) continue;
       if (p.filter_parent && wa != 0 && wb != 0 && (wa == weld[parent[wb]] || wb == weld[parent[wa]])) continue;
+      if (p.filter_base && a.group == b.group && (a.link < 0) != (b.link < 0)) {
+        const Link& L = m.links[a.link < 0 ? b.link : a.link];
+        const bool jointed = L.type == JointType::Hinge || L.type == JointType::Slide || L.type == JointType::Ball;
+        if (jointed && weld[parent[a.link < 0 ? wb : wa]] == 0) continue;
+      }
       bool excluded = false;
       for (const auto& e : m.contact_excludes)
         excluded = excluded || (e[0] == ba && e[1] == bb) || (e[0] == bb && e[1] == ba);
@@ -523,13 +528,15 @@ bool ContactStepper::step(std::vector<double>& qpos, std::vector<double>& qvel) 
   for (int i = 0; i < nv; ++i) qvel[i] += dt * w.f[i];
   if (profile) timing_.dynamics += seconds_since(clock);
   // 2. contacts and limits at q.
-  if (pairs_for_ != shapes.size() || pairs_parent_ != params.filter_parent || pairs_self_ != params.self_collision) {
+  if (pairs_for_ != shapes.size() || pairs_parent_ != params.filter_parent || pairs_self_ != params.self_collision ||
+      pairs_base_ != params.filter_base) {
     pairs_ = collision_pairs(model_, shapes, params);
     bounds_ = shape_bounds(model_, shapes);
     if (mesh_sdf_.size() != model_.meshes.size()) mesh_sdf_ = mesh_samplers(model_, shapes);
     pairs_for_ = shapes.size();
     pairs_parent_ = params.filter_parent;
     pairs_self_ = params.self_collision;
+    pairs_base_ = params.filter_base;
   }
   // How far each shape can move this step (link velocities from the RNEA pass, plus gravity):
   // contacts that close within the step are found however fast the shape falls.

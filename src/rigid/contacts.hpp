@@ -56,8 +56,12 @@ struct ContactParams {
   double erp = 0.2;           // fraction of (depth - slop) removed per step
   double slop = 1e-4;         // m: penetration left alone
   bool ground = true;         // plane z = 0
-  bool self_collision = true; // shape-shape between different links
+  bool self_collision = true; // shape-shape between different links of one articulation (CollisionShape::group)
   bool filter_parent = true;  // skip parent-child body pairs (MuJoCo's default)
+  // Also skip a robot's world-fixed shapes (a URDF base welded to the world) against its links
+  // attached to the world by a hinge or slide, shapes of the same group only. Off by default:
+  // MuJoCo never applies the parent rule to the world.
+  bool filter_base = false;
   bool limits = true;         // joint limit rows for limited joints
   double limit_margin = 0.01; // rad or m: limit rows within this of a bound (or reaching it this step)
   double warm_start = 1.0;    // fraction of last step's impulses a matching contact starts from
@@ -146,7 +150,7 @@ class ContactStepper {
   std::vector<int> rnz_, rbeg_;
   std::vector<std::array<int, 2>> pairs_;
   std::size_t pairs_for_ = static_cast<std::size_t>(-1);  // shapes.size() the pairs were made for
-  bool pairs_parent_ = true, pairs_self_ = true;
+  bool pairs_parent_ = true, pairs_self_ = true, pairs_base_ = false;
   std::vector<HostSdf> mesh_sdf_;
   std::vector<double> bounds_, reach_;
   std::vector<WorldShape> ws_;

@@ -78,6 +78,9 @@ struct CollisionShape {
   // MuJoCo's collision bitmasks: a pair collides if (a.contype & b.conaffinity) || (b.contype & a.conaffinity)
   unsigned contype = 1, conaffinity = 1;
   int mesh = -1;  // Mesh: index into ArticulationModel::meshes
+  // Which articulation of a combined model (rigid/assemble.hpp) the shape came from: a robot's
+  // base merged into the world keeps its robot's group (ContactParams::filter_base).
+  int group = 0;
 };
 
 // A triangle mesh collision shape, in the shape frame (file coordinates times `scale`).

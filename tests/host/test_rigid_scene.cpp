@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "plan/plan.hpp"
@@ -412,4 +413,33 @@ friction = 0.8
   double v = 0;
   for (double x : r.qvel()) v = std::max(v, std::abs(x));
   EXPECT_LT(v, 0.05);
+}
+
+TEST(RigidScene, ArmSweepKnocksTheStackOver) {
+  // scenes/arm_sweep.toml: the arm's collision meshes (baked SDFs) hit the crates.
+  SceneRun run([] {
+    std::ifstream in(std::string(SPLATSIM_SOURCE_DIR) + "/scenes/arm_sweep.toml");
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }(), std::string(SPLATSIM_SOURCE_DIR) + "/scenes/arm_sweep.toml");
+  RigidSolver& r = run.rigid();
+  const auto crate_q = [&](const std::string& name) {
+    for (const RigidObjectInit& o : r.objects())
+      if (o.range.name == name) return std::vector<double>(r.qpos().begin() + o.range.q_begin, r.qpos().begin() + o.range.q_end);
+    return std::vector<double>();
+  };
+  const std::vector<double> top0 = crate_q("crate_top");
+  ASSERT_EQ(top0.size(), 7u);
+  run.world->advance_to(2.0);
+  const std::vector<double> top = crate_q("crate_top"), low = crate_q("crate_low");
+  const int j1 = r.link_index("arm", "lbr_iiwa_joint_1");
+  EXPECT_NEAR(r.qpos()[r.model().links[j1].qadr], 1.0, 0.02);  // the arm finished its sweep
+  EXPECT_GT(std::hypot(top[0] - top0[0], top[1] - top0[1]), 0.1);  // the top crate was knocked away
+  EXPECT_LT(top[2], 0.2);  // and fell off the stack
+  for (const char* c : {"crate_low", "crate_mid", "crate_top"}) {
+    const std::vector<double> q = crate_q(c);
+    EXPECT_GT(q[2], 0.05 * 0.99) << c << " sank into the ground";  // centre >= half the edge (lying on a face)
+  }
+  (void)low;
 }

@@ -27,6 +27,7 @@ rigid::ContactParams contact_params(const RigidSettings& r) {
   p.slop = r.slop;
   p.ground = r.ground;
   p.self_collision = r.self_collision;
+  p.filter_base = true;  // a robot's base does not collide with its first links
   p.correction = r.correction == "baumgarte" ? rigid::PositionCorrection::Baumgarte
                  : r.correction == "none"    ? rigid::PositionCorrection::None
                                              : rigid::PositionCorrection::SplitImpulse;
