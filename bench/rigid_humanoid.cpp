@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,44 @@ Result run_mujoco(const std::string& path, int steps, int runs) {
   return best;
 }
 
+// `copies` humanoids stepped concurrently, one per host thread (Kokkos' host space), each with
+// its own stepper or mjData: total steps per second on all the threads.
+double parallel_ours(const ArticulationModel& m, int copies, int steps, int iterations) {
+  std::vector<std::unique_ptr<ContactStepper>> st;
+  std::vector<std::vector<double>> q(copies, m.qpos0), v(copies, std::vector<double>(m.nv, 0.0));
+  for (int c = 0; c < copies; ++c) {
+    ContactParams p;
+    p.iterations = iterations;
+    st.push_back(std::make_unique<ContactStepper>(m, p));
+    st.back()->integrator = Integrator::ImplicitFast;
+  }
+  const double t0 = now();
+  Kokkos::parallel_for(Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace, Kokkos::Schedule<Kokkos::Static>>(0, copies),
+                       [&](int c) {
+                         for (int k = 0; k < steps; ++k) st[c]->step(q[c], v[c]);
+                       });
+  Kokkos::fence();
+  return double(copies) * steps / (now() - t0);
+}
+
+double parallel_mujoco(const std::string& path, int copies, int steps) {
+  char err[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
+  if (!m) { std::fprintf(stderr, "MuJoCo: %s\n", err); std::exit(1); }
+  std::vector<mjData*> d(copies);
+  for (auto& x : d) x = mj_makeData(m);
+  const double t0 = now();
+  Kokkos::parallel_for(Kokkos::RangePolicy<Kokkos::DefaultHostExecutionSpace, Kokkos::Schedule<Kokkos::Static>>(0, copies),
+                       [&](int c) {
+                         for (int k = 0; k < steps; ++k) mj_step(m, d[c]);
+                       });
+  Kokkos::fence();
+  const double sps = double(copies) * steps / (now() - t0);
+  for (auto& x : d) mj_deleteData(x);
+  mj_deleteModel(m);
+  return sps;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -120,5 +159,14 @@ int main(int argc, char** argv) {
               se.steps_per_s, se.contacts, se.sweeps, se.min_z, se.steps_per_s / mj.steps_per_s);
   std::printf("%-44s %10.0f %9.2f %7.1f %8.3f %10.2f\n", "ContactStepper implicit-fast", imp.steps_per_s,
               imp.contacts, imp.sweeps, imp.min_z, imp.steps_per_s / mj.steps_per_s);
+  // Throughput on every host thread: one humanoid per thread, best of `runs`.
+  const int threads = Kokkos::DefaultHostExecutionSpace::concurrency();
+  double po = 0, pm = 0;
+  for (int r = 0; r < runs; ++r) {
+    pm = std::max(pm, parallel_mujoco(path, threads, steps));
+    po = std::max(po, parallel_ours(m, threads, steps, iterations));
+  }
+  std::printf("%d humanoids on %d threads (total steps/s): MuJoCo %.0f, implicit-fast %.0f (%.2fx MuJoCo; %.2fx our 1-thread rate)\n",
+              threads, threads, pm, po, po / pm, po / imp.steps_per_s);
   return 0;
 }
