@@ -62,6 +62,10 @@ ArticulationRange append_articulation(ArticulationModel& world, const Articulati
     world.shapes.push_back(s);
   }
   world.meshes.insert(world.meshes.end(), m.meshes.begin(), m.meshes.end());
+  for (Actuator a : m.actuators) {
+    a.link += link0;
+    world.actuators.push_back(a);
+  }
   for (const auto& e : m.contact_excludes) world.contact_excludes.push_back({body_of(e[0]), body_of(e[1])});
   world.finalize_addresses();  // new size: qpos0 is rebuilt, then restored below
   world.qpos0.assign(qpos0.begin(), qpos0.end());

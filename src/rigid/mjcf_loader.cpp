@@ -114,12 +114,14 @@ class Loader {
     m.body_names.push_back("world");
     m.body_link.push_back(-1);
     bool have_world = false;
-    std::vector<XMLElement*> contacts;
+    std::vector<XMLElement*> contacts, actuators;
     for (XMLElement* e = root->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string t = e->Name();
       if (t == "compiler" || t == "default" || t == "asset") continue;
       if (t == "contact") {
         contacts.push_back(e);
+      } else if (t == "actuator") {
+        actuators.push_back(e);
       } else if (t == "option") {
         parse_option(e);
       } else if (t == "worldbody") {
@@ -131,6 +133,7 @@ class Loader {
     }
     if (!have_world) throw InputError(path_ + ": no <worldbody>");
     for (XMLElement* e : contacts) parse_contact(e);
+    for (XMLElement* e : actuators) parse_actuators(e);
     m.finalize_addresses();
     // Free joints start at their file pose.
     for (std::size_t i = 0; i < m.links.size(); ++i) {
@@ -289,6 +292,49 @@ class Loader {
       if (i1 < 0) fail(e, std::string("unknown body1 '") + b1 + "'");
       if (i2 < 0) fail(e, std::string("unknown body2 '") + b2 + "'");
       m.contact_excludes.push_back({i1, i2});
+    }
+  }
+
+  // <actuator>: motor, position and velocity on hinge/slide joints; other kinds are listed.
+  void parse_actuators(XMLElement* a) {
+    ArticulationModel& m = res_.model;
+    for (XMLElement* e = a->FirstChildElement(); e; e = e->NextSiblingElement()) {
+      const std::string tag = e->Name();
+      Actuator act;
+      if (tag == "motor") act.type = ActuatorType::Motor;
+      else if (tag == "position") act.type = ActuatorType::Position;
+      else if (tag == "velocity") act.type = ActuatorType::Velocity;
+      else {
+        note("actuator/" + tag);
+        continue;
+      }
+      const std::string cls = elem_class(e, "main");
+      const char* joint = attr(e, cls, "joint");
+      if (!joint) {
+        note("actuator/" + tag + " without joint (tendon, site or body transmission)");
+        continue;
+      }
+      act.link = m.link_index(joint);
+      if (act.link < 0) fail(e, std::string("unknown joint '") + joint + "'");
+      const JointType jt = m.links[act.link].type;
+      if (jt != JointType::Hinge && jt != JointType::Slide) fail(e, std::string("joint '") + joint + "' is not a hinge or slide");
+      act.name = e->Attribute("name") ? e->Attribute("name") : joint;
+      double x[6];
+      if (get(e, cls, "gear", 6, x, 1)) act.gear = x[0];  // the joint component of the 6-vector
+      if (get(e, cls, "kp", 1, x)) act.kp = x[0];
+      if (act.type == ActuatorType::Position && !attr(e, cls, "kp")) act.kp = 1;  // MuJoCo's default
+      if (get(e, cls, "kv", 1, x)) act.kv = x[0];
+      if (act.type == ActuatorType::Velocity && !attr(e, cls, "kv")) act.kv = 1;
+      const char* cl = attr(e, cls, "ctrllimited");
+      // "auto" or absent: limited when a range is given (MuJoCo's autolimits).
+      act.ctrllimited = cl ? (!std::strcmp(cl, "true") || (!std::strcmp(cl, "auto") && attr(e, cls, "ctrlrange")))
+                           : attr(e, cls, "ctrlrange") != nullptr;
+      if (act.ctrllimited && !get(e, cls, "ctrlrange", 2, act.ctrlrange)) fail(e, "ctrllimited needs ctrlrange");
+      const char* fl = attr(e, cls, "forcelimited");
+      act.forcelimited = fl ? (!std::strcmp(fl, "true") || (!std::strcmp(fl, "auto") && attr(e, cls, "forcerange")))
+                            : attr(e, cls, "forcerange") != nullptr;
+      if (act.forcelimited && !get(e, cls, "forcerange", 2, act.forcerange)) fail(e, "forcelimited needs forcerange");
+      m.actuators.push_back(act);
     }
   }
 

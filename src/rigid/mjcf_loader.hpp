@@ -4,7 +4,8 @@
 // with childclass/class, <worldbody>/<body> (pos, quat/axisangle/euler/xyaxes/zaxis),
 // <joint> (hinge, slide, ball, free), <freejoint>, <inertial> (pos, orientation, mass,
 // diaginertia/fullinertia), <geom> (sphere, capsule, cylinder, box, ellipsoid; size or
-// fromto; mass or density) for inertia inferred from geoms as MuJoCo does, and <site>.
+// fromto; mass or density) for inertia inferred from geoms as MuJoCo does, <site>, and
+// <actuator> motor/position/velocity on hinge/slide joints (ArticulationModel::actuators).
 // Collision: every <geom> of type sphere, capsule (size or fromto), cylinder, box or mesh
 // (<asset><mesh file scale>, <compiler meshdir>) becomes an ArticulationModel::shapes entry on
 // its body's (last) link, with contype/conaffinity and the first friction value (MuJoCo's

@@ -105,6 +105,23 @@ struct GroundPlane {
   unsigned contype = 1, conaffinity = 1;
 };
 
+// An MJCF actuator on a hinge/slide joint (MuJoCo's semantics, gear g, control u):
+//   motor:    tau = g u
+//   position: tau = g kp (u - g q)
+//   velocity: tau = g kv (u - g qdot)
+// with u clamped to ctrlrange when ctrllimited and the actuator force to forcerange when
+// forcelimited. The scene turns position/velocity gains into PD gains (kp g^2, targets u / g).
+enum class ActuatorType : int { Motor = 0, Position = 1, Velocity = 2 };
+
+struct Actuator {
+  std::string name;
+  ActuatorType type = ActuatorType::Motor;
+  int link = -1;  // the joint's link
+  double gear = 1, kp = 0, kv = 0;
+  bool ctrllimited = false, forcelimited = false;
+  double ctrlrange[2] = {0, 0}, forcerange[2] = {0, 0};
+};
+
 struct ArticulationModel {
   std::string name;
   std::vector<Link> links;
@@ -118,6 +135,7 @@ struct ArticulationModel {
   double timestep = 0.002;
   std::vector<CollisionShape> shapes;
   std::vector<ShapeMesh> meshes;
+  std::vector<Actuator> actuators;
   GroundPlane ground;
   std::vector<std::array<int, 2>> contact_excludes;  // body pairs that never collide (MJCF <exclude>)
 

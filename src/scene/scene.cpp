@@ -468,6 +468,8 @@ void parse_controller(const Table& t, RigidObjectSpec& r) {
   r.controller_loc = t.loc();
   parse_gain(t, "kp", r.kp, r.joint_kp);
   parse_gain(t, "kd", r.kd, r.joint_kd);
+  r.kp_set = t.has("kp") && !t.raw().get("kp")->is_table();
+  r.kd_set = t.has("kd") && !t.raw().get("kd")->is_table();
   const toml::node* kf = t.raw().get("keyframe");
   if (!kf) return;
   if (!kf->is_array_of_tables())
@@ -475,7 +477,7 @@ void parse_controller(const Table& t, RigidObjectSpec& r) {
   const toml::array& arr = *kf->as_array();
   for (std::size_t i = 0; i < arr.size(); ++i) {
     const Table k(*arr.get(i)->as_table(), t.key("keyframe") + "[" + std::to_string(i) + "]", t.file());
-    k.allow_only({"time", "q"});
+    k.allow_only({"time", "q", "ctrl"});
     Keyframe f;
     f.loc = k.loc();
     f.time = k.required_number("time");
@@ -483,8 +485,9 @@ void parse_controller(const Table& t, RigidObjectSpec& r) {
     if (!r.keyframes.empty())
       k.check(f.time > r.keyframes.back().time, "time",
               "keyframes must be in increasing time, got " + fmt(f.time) + " after " + fmt(r.keyframes.back().time));
-    k.required("q");
+    if (!k.has("q") && !k.has("ctrl")) k.fail("q", "missing required key (a keyframe sets joint targets `q`, motor controls `ctrl`, or both)");
     f.q = parse_joint_values(k, "q");
+    f.ctrl = parse_joint_values(k, "ctrl");
     r.keyframes.push_back(std::move(f));
   }
 }

@@ -78,10 +78,11 @@ struct JointValue {
   SourceLoc loc;
 };
 
-// A PD target pose at a time; between keyframes targets are interpolated linearly.
+// PD targets (and motor controls) at a time; between keyframes both are linear in time.
 struct Keyframe {
   double time = 0;  // s
-  std::vector<JointValue> q;
+  std::vector<JointValue> q;     // joint -> target, rad / m
+  std::vector<JointValue> ctrl;  // MJCF motor actuator -> control (torque = gear x control)
   SourceLoc loc;
 };
 
@@ -99,6 +100,7 @@ struct RigidObjectSpec {
   // PD controller (absent: joints are passive). Gains per joint or one value for every joint.
   bool controlled = false;
   double kp = 0, kd = 0;          // N m/rad and N m s/rad (slide joints: N/m, N s/m)
+  bool kp_set = false, kd_set = false;  // given in the scene (else the file's actuator gains, else 0)
   std::vector<JointValue> joint_kp, joint_kd;
   std::vector<Keyframe> keyframes;  // none: hold the initial configuration
   bool gravity_compensation = false;  // add the gravity torque g(q) to the PD torque

@@ -171,3 +171,27 @@ TEST(RigidMujoco, MalformedFilesThrowInputError) {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
 }
+
+TEST(RigidMujoco, ActuatorsMatchMujoco) {
+  // Joint, gear, control range and gains of every actuator, as MuJoCo compiles them.
+  for (const std::string file : {"mujoco_humanoid/humanoid.xml", "dm_control_acrobot/acrobot.xml"}) {
+    const std::string path = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/" + file;
+    const splatsim::rigid::ArticulationModel m = splatsim::rigid::load_mjcf(path).model;
+    splatsim::test::Mj mj(path);
+    ASSERT_NE(mj.m, nullptr);
+    ASSERT_EQ(static_cast<int>(m.actuators.size()), mj.m->nu) << file;
+    for (int i = 0; i < mj.m->nu; ++i) {
+      const splatsim::rigid::Actuator& a = m.actuators[static_cast<std::size_t>(i)];
+      const int jnt = mj.m->actuator_trnid[2 * i];
+      EXPECT_EQ(m.link_names[static_cast<std::size_t>(a.link)], mj_id2name(mj.m, mjOBJ_JOINT, jnt)) << file << " " << i;
+      EXPECT_EQ(a.gear, mj.m->actuator_gear[6 * i]);
+      EXPECT_EQ(a.ctrllimited, mj.m->actuator_ctrllimited[i] != 0);
+      if (a.ctrllimited) {
+        EXPECT_EQ(a.ctrlrange[0], mj.m->actuator_ctrlrange[2 * i]);
+        EXPECT_EQ(a.ctrlrange[1], mj.m->actuator_ctrlrange[2 * i + 1]);
+      }
+      EXPECT_EQ(a.type, splatsim::rigid::ActuatorType::Motor);
+      EXPECT_EQ(mj.m->actuator_gainprm[mjNGAIN * i], 1.0);  // a motor: unit gain, no bias
+    }
+  }
+}

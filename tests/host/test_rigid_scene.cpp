@@ -443,3 +443,47 @@ TEST(RigidScene, ArmSweepKnocksTheStackOver) {
   }
   (void)low;
 }
+
+TEST(RigidScene, MjcfActuatorsDriveTheRobot) {
+  // The acrobot's elbow motor (gear 2, ctrlrange [-1, 1]) scripted at u = 3 (clamped to 1):
+  // the same trajectory as the integrator with a constant 2 N m on the elbow, contact-free.
+  SceneRun run(header(0.5, "ground = false\nintegrator = \"semi_implicit_euler\"\ndt = 1e-3") + R"(
+[[object]]
+name = "acro"
+solver = "rigid"
+robot = ")" + kAcrobot + R"("
+[object.initial]
+shoulder = 0.4
+[object.controller]
+[[object.controller.keyframe]]
+time = 0
+ctrl = { elbow = 3.0 }
+)");
+  run.world->advance_to(0.5);
+  const rigid::ArticulationModel a = rigid::load_mjcf(kAcrobot).model;
+  ASSERT_EQ(a.actuators.size(), 1u);
+  EXPECT_EQ(a.actuators[0].gear, 2.0);
+  rigid::ArticulationIntegrator integ(a, rigid::Integrator::SemiImplicitEuler);
+  integ.dt = 1e-3;
+  integ.tau[static_cast<std::size_t>(a.links[a.actuators[0].link].dadr)] = 2.0;
+  std::vector<double> q = {0.4, 0.0}, v = {0.0, 0.0};
+  for (int s = 0; s < 500; ++s) ASSERT_TRUE(integ.step(q, v));
+  EXPECT_NEAR(run.rigid().qpos()[0], q[0], 1e-10);
+  EXPECT_NEAR(run.rigid().qpos()[1], q[1], 1e-10);
+  EXPECT_GT(std::abs(q[1]), 0.05);  // the motor did move the elbow
+}
+
+TEST(RigidScene, PositionAndVelocityActuatorsGiveTheGains) {
+  const std::string path = (std::filesystem::temp_directory_path() / "splatsim_pd_arm.xml").string();
+  std::ofstream(path) << "<mujoco><worldbody><body name='a' pos='0 0 1'><joint name='j0' type='hinge' axis='0 1 0'/>"
+                         "<geom type='capsule' size='0.05' fromto='0 0 0 0 0 -0.5'/></body></worldbody>"
+                         "<actuator><position joint='j0' kp='40' gear='2'/><velocity joint='j0' kv='3'/></actuator></mujoco>";
+  const std::string body = "[[object]]\nname = \"arm\"\nsolver = \"rigid\"\nrobot = \"" + path + "\"\n[object.controller]\n";
+  SceneRun file_gains(header(0.1) + body);
+  EXPECT_EQ(file_gains.rigid().stepper().pd[0].kp, 160.0);  // kp gear^2
+  EXPECT_EQ(file_gains.rigid().stepper().pd[0].kd, 3.0);
+  SceneRun scene_gains(header(0.1) + body + "kp = 10\n");
+  EXPECT_EQ(scene_gains.rigid().stepper().pd[0].kp, 10.0);  // the scene's value wins
+  EXPECT_EQ(scene_gains.rigid().stepper().pd[0].kd, 3.0);
+  std::filesystem::remove(path);
+}

@@ -289,7 +289,8 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
     }
     if (!o.rigid.controlled) continue;
     init.gravity_compensation = o.rigid.gravity_compensation;
-    // Every hinge/slide joint of the robot is driven; gains per joint override the common one.
+    // Every hinge/slide joint of the robot is driven. Gains: the scene's common value, else the
+    // file's position/velocity actuators (kp g^2, kv g^2), else 0; per-joint values override.
     for (int i = r.link_begin; i < r.link_end; ++i) {
       const rigid::Link& L = s.model.links[i];
       if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
@@ -299,25 +300,49 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
       pd.kd = o.rigid.kd;
       pd.q_target = s.qpos[L.qadr];
     }
+    for (std::size_t a = 0; a < s.model.actuators.size(); ++a) {
+      const rigid::Actuator& act = s.model.actuators[a];
+      if (act.link < r.link_begin || act.link >= r.link_end) continue;
+      rigid::PdController& pd = s.pd[s.model.links[act.link].dadr];
+      if (act.type == rigid::ActuatorType::Position && !o.rigid.kp_set) pd.kp += act.kp * act.gear * act.gear;
+      if (act.type == rigid::ActuatorType::Velocity && !o.rigid.kd_set) pd.kd += act.kv * act.gear * act.gear;
+      if (act.type == rigid::ActuatorType::Motor) init.motors.push_back(static_cast<int>(a));
+    }
     for (const JointValue& j : o.rigid.joint_kp)
       s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kp." + j.joint)].dadr].kp = j.value;
     for (const JointValue& j : o.rigid.joint_kd)
       s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kd." + j.joint)].dadr].kd = j.value;
     if (o.rigid.keyframes.empty()) continue;
-    std::vector<double> times, current;
-    std::vector<std::vector<double>> targets;
+    std::vector<double> times, current, controls(init.motors.size(), 0.0);
+    std::vector<std::vector<double>> targets, control_table;
     for (int d : init.controlled_dofs) current.push_back(s.pd[d].q_target);
+    bool any_ctrl = false;
     for (std::size_t k = 0; k < o.rigid.keyframes.size(); ++k) {
       const Keyframe& f = o.rigid.keyframes[k];
-      const std::string kk = key + ".controller.keyframe[" + std::to_string(k) + "].q.";
+      const std::string kk = key + ".controller.keyframe[" + std::to_string(k) + "]";
       for (const JointValue& j : f.q) {  // joints a keyframe does not name keep their last target
-        const int d = s.model.links[find_joint(s.model, r, j, kk + j.joint)].dadr;
+        const int d = s.model.links[find_joint(s.model, r, j, kk + ".q." + j.joint)].dadr;
         current[static_cast<std::size_t>(std::find(init.controlled_dofs.begin(), init.controlled_dofs.end(), d) -
                                           init.controlled_dofs.begin())] = j.value;
       }
+      for (const JointValue& c : f.ctrl) {  // likewise motors keep their last control
+        std::size_t m = 0;
+        std::string names;
+        while (m < init.motors.size() && s.model.actuators[static_cast<std::size_t>(init.motors[m])].name != c.joint) {
+          names += (names.empty() ? "" : ", ") + s.model.actuators[static_cast<std::size_t>(init.motors[m])].name;
+          ++m;
+        }
+        if (m == init.motors.size())
+          throw SceneError(c.loc, kk + ".ctrl." + c.joint, "no motor actuator named \"" + c.joint + "\" in this robot (it has: " +
+                                                               (names.empty() ? std::string("none") : names) + ")");
+        controls[m] = c.value;
+        any_ctrl = true;
+      }
       times.push_back(f.time);
       targets.push_back(current);
+      control_table.push_back(controls);
     }
+    if (any_ctrl) init.motor_schedule = rigid::PdSchedule(times, std::move(control_table));
     init.schedule = rigid::PdSchedule(std::move(times), std::move(targets));
   }
   return s;

@@ -19,6 +19,8 @@ struct RigidObjectInit {
   rigid::ArticulationRange range;
   std::vector<int> controlled_dofs;  // global dof indices the PD controller drives
   bool gravity_compensation = false;
+  std::vector<int> motors;         // indices into model.actuators of its motor actuators
+  rigid::PdSchedule motor_schedule;  // their controls over time (empty: zero)
   rigid::PdSchedule schedule;        // targets for controlled_dofs (empty: fixed targets in pd)
   // A body made of splat Gaussians: which ones, and its frame at the start (centre of mass,
   // principal axes) so that they move with it.

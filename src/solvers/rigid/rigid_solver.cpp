@@ -1,5 +1,6 @@
 #include "solvers/rigid/rigid_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -123,14 +124,27 @@ double RigidSolver::stable_dt(double) const {
 }
 
 void RigidSolver::advance_pre_coupling(double dt) {
-  // Gravity compensation: tau = g(q), the bias at rest, on the compensated robots' joints.
+  // Applied joint forces: gravity compensation g(q) (the bias at rest) and motor actuators
+  // tau = gear clamp(u) at the start of the step.
+  std::fill(stepper_->tau.begin(), stepper_->tau.end(), 0.0);
   bool compensate = false;
   for (const RigidObjectInit& o : objects_) compensate = compensate || o.gravity_compensation;
   if (compensate) {
     const std::vector<double> g = rigid::bias_forces(model_, qpos_, std::vector<double>(qvel_.size(), 0.0));
     for (const RigidObjectInit& o : objects_)
       if (o.gravity_compensation)
-        for (int d : o.controlled_dofs) stepper_->tau[static_cast<std::size_t>(d)] = g[static_cast<std::size_t>(d)];
+        for (int d : o.controlled_dofs) stepper_->tau[static_cast<std::size_t>(d)] += g[static_cast<std::size_t>(d)];
+  }
+  for (const RigidObjectInit& o : objects_) {
+    if (o.motor_schedule.empty()) continue;
+    std::vector<double> u(o.motors.size()), du(o.motors.size());
+    o.motor_schedule.at(time_, u.data(), du.data());
+    for (std::size_t m = 0; m < u.size(); ++m) {
+      const rigid::Actuator& a = model_.actuators[static_cast<std::size_t>(o.motors[m])];
+      double f = a.ctrllimited ? std::min(std::max(u[m], a.ctrlrange[0]), a.ctrlrange[1]) : u[m];
+      if (a.forcelimited) f = std::min(std::max(f, a.forcerange[0]), a.forcerange[1]);
+      stepper_->tau[static_cast<std::size_t>(model_.links[a.link].dadr)] += a.gear * f;
+    }
   }
   // Targets at the end of the step: the implicit PD pulls towards where the script is at t + dt.
   for (const RigidObjectInit& o : objects_) {
