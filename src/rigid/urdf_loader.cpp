@@ -14,6 +14,7 @@
 #include "assets/mesh.hpp"
 #include "common/errors.hpp"
 #include "rigid/dynamics.hpp"
+#include "rigid/mass_properties.hpp"
 
 namespace splatsim::rigid {
 
@@ -178,6 +179,7 @@ class Builder {
       merge_inertia(L.mass, L.com, L.inertia, in.mass, xi.p, mul_abt(xi.R * I, xi.R));
     }
     add_geoms(ul, body, x);
+    if (body != 0 && !ul->inertial) infer_inertia(ul->name, body);
     for (const auto& ch : ul->child_links) {
       const urdf::JointConstSharedPtr j = ch->parent_joint;
       if (!j) throw InputError(path_ + ": link '" + ch->name + "' has no parent joint");
@@ -292,6 +294,54 @@ class Builder {
         break;
     }
     m.shapes.push_back(s);
+  }
+
+  // A link without <inertial>: mass properties of its collision geometry at 1000 kg/m^3
+  // (MuJoCo's default geom density), merged into its body.
+  void infer_inertia(const std::string& link, int body) {
+    ArticulationModel& m = res_.model;
+    constexpr double kDensity = 1000;
+    bool any = false;
+    for (const UrdfGeom& G : res_.geoms) {
+      if (G.link != link || !G.collision) continue;
+      double mass = 0;
+      V3 c{{0, 0, 0}};
+      M3 I{};
+      switch (G.kind) {
+        case UrdfGeom::Kind::Box: {
+          const V3 h{{0.5 * G.size[0], 0.5 * G.size[1], 0.5 * G.size[2]}};
+          mass = kDensity * 8 * h[0] * h[1] * h[2];
+          I = solid_box_inertia(mass, h);
+          break;
+        }
+        case UrdfGeom::Kind::Sphere:
+          mass = kDensity * 4.0 / 3.0 * M_PI * std::pow(G.size[0], 3);
+          I = solid_sphere_inertia(mass, G.size[0]);
+          break;
+        case UrdfGeom::Kind::Cylinder:
+          mass = kDensity * M_PI * G.size[0] * G.size[0] * G.size[1];
+          I = solid_cylinder_inertia(mass, G.size[0], 0.5 * G.size[1]);
+          break;
+        case UrdfGeom::Kind::Mesh: {
+          const ShapeMesh& sm = m.meshes[static_cast<std::size_t>(mesh_index(G))];
+          if (sm.vertices.empty()) continue;
+          TriMesh t;
+          for (const V3& v : sm.vertices) t.vertices.push_back({v[0], v[1], v[2]});
+          for (std::size_t k = 0; k + 2 < sm.triangles.size(); k += 3)
+            t.faces.push_back({std::uint32_t(sm.triangles[k]), std::uint32_t(sm.triangles[k + 1]), std::uint32_t(sm.triangles[k + 2])});
+          const MassProperties mp = mesh_mass_properties(t, kDensity, G.filename);
+          mass = mp.mass;
+          c = mp.com;
+          I = mp.inertia;
+          break;
+        }
+      }
+      const M3 R = quat_to_mat(G.quat);
+      Link& L = m.links[m.body_link[body]];
+      merge_inertia(L.mass, L.com, L.inertia, mass, G.pos + R * c, mul_abt(R * I, R));
+      any = true;
+    }
+    if (any) res_.inferred_inertia.push_back(link);
   }
 
   int mesh_index(const UrdfGeom& G) {

@@ -53,6 +53,7 @@ struct UrdfLoadResult {
   ArticulationModel model;
   std::vector<UrdfGeom> geoms;
   std::vector<std::string> unsupported;  // e.g. "mimic", "transmission" (deduplicated)
+  std::vector<std::string> inferred_inertia;  // links without <inertial>: from their collision geometry at 1000 kg/m^3
 };
 
 UrdfLoadResult load_urdf(const std::string& path, const UrdfLoadOptions& opt = {});

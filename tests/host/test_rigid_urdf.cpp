@@ -338,3 +338,35 @@ TEST(RigidUrdf, ErrorsNameTheFileAndReason) {
                                   "<child link=\"zz\"/></joint></robot>"),
                "invalid URDF");
 }
+
+TEST(RigidUrdf, MissingInertialInferredFromCollisionGeometryAsMujoco) {
+  // A link with no <inertial>: mass, COM and inertia from its collision box and cylinder at
+  // 1000 kg/m^3, as MuJoCo's URDF import infers them (inertiafromgeom).
+  const std::string text = R"(<robot name="g">
+  <link name="base"/>
+  <link name="arm">
+    <collision><origin xyz="0.1 0 -0.2" rpy="0.3 0 0"/><geometry><box size="0.1 0.2 0.3"/></geometry></collision>
+    <collision><origin xyz="0 0.05 -0.4" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.2"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0 1"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
+  const std::string file = write("inferred.urdf", text);
+  const UrdfLoadResult r = load_urdf(file);
+  ASSERT_EQ(r.inferred_inertia.size(), 1u);
+  EXPECT_EQ(r.inferred_inertia[0], "arm");
+  const Link& L = r.model.links[0];
+  const double m_box = 1000 * 0.1 * 0.2 * 0.3, m_cyl = 1000 * M_PI * 0.04 * 0.04 * 0.2;
+  EXPECT_NEAR(L.mass, m_box + m_cyl, 1e-12);
+  EXPECT_NEAR(L.com[0], 0.1 * m_box / (m_box + m_cyl), 1e-14);
+  Mj mj(file);
+  ASSERT_NE(mj.m, nullptr);
+  EXPECT_NEAR(L.mass, mj.m->body_mass[1], 1e-12);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(L.com[k], mj.m->body_ipos[3 + k], 1e-12);
+  Eigen::Matrix3d I;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) I(a, b) = L.inertia(a, b);
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
+  std::vector<double> ours = {ev[2], ev[1], ev[0]}, ref(mj.m->body_inertia + 3, mj.m->body_inertia + 6);
+  std::sort(ref.rbegin(), ref.rend());
+  EXPECT_LT(rel(ours, ref), 1e-9);
+}

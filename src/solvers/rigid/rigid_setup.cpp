@@ -42,6 +42,11 @@ ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::v
         for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
         warnings.push_back(o.rigid.robot + ": skipped URDF elements: " + list);
       }
+      if (!r.inferred_inertia.empty()) {
+        std::string list;
+        for (const std::string& u : r.inferred_inertia) list += (list.empty() ? "" : ", ") + u;
+        warnings.push_back(o.rigid.robot + ": no <inertial>, mass from collision geometry at 1000 kg/m^3: " + list);
+      }
       return std::move(r.model);
     }
     if (ext == ".xml" || ext == ".mjcf" || ext == ".XML") {
