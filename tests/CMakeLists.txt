@@ -71,16 +71,7 @@ add_test(NAME fuzz_ply_reader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh
 set_tests_properties(fuzz_ply_reader PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # MuJoCo 2.2.2 (Debian libmujoco-dev) is the reference for the rigid-body tests; linked to those only.
-foreach(_t test_rigid_mujoco test_rigid_urdf test_rigid_integrators)
-  if(TARGET ${_t})
-    find_path(SPLATSIM_MUJOCO_INCLUDE mujoco/mujoco.h REQUIRED)
-    find_library(SPLATSIM_MUJOCO_LIB mujoco REQUIRED)
-    target_include_directories(${_t} PRIVATE ${SPLATSIM_MUJOCO_INCLUDE})
-    target_link_libraries(${_t} PRIVATE ${SPLATSIM_MUJOCO_LIB})
-  endif()
-endforeach()
-# Shapes, limits: MuJoCo 2.2.2 as the reference too (humanoid geoms and contacts, limited joints).
-foreach(_t test_rigid_shapes test_rigid_limits)
+foreach(_t test_rigid_mujoco test_rigid_urdf test_rigid_integrators test_rigid_shapes test_rigid_limits)
   if(TARGET ${_t})
     find_path(SPLATSIM_MUJOCO_INCLUDE mujoco/mujoco.h REQUIRED)
     find_library(SPLATSIM_MUJOCO_LIB mujoco REQUIRED)

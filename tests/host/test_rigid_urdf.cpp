@@ -66,6 +66,17 @@ std::string write(const std::string& name, const std::string& text) {
   return p.string();
 }
 
+// Relative difference of an inertia's principal moments from MuJoCo's body_inertia (3 values).
+double principal_moments_error(const M3& inertia, const double* mj_moments) {
+  Eigen::Matrix3d I;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) I(a, b) = inertia(a, b);
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
+  std::vector<double> ours = {ev[2], ev[1], ev[0]}, ref(mj_moments, mj_moments + 3);
+  std::sort(ref.rbegin(), ref.rend());
+  return rel(ours, ref);
+}
+
 void random_state(const ArticulationModel& m, std::mt19937_64& rng, std::vector<double>& q, std::vector<double>& v) {
   std::uniform_real_distribution<double> u(-1, 1);
   q = m.qpos0;
@@ -279,13 +290,7 @@ TEST(RigidUrdf, FixedMergePrismaticFloatingMatchMujoco) {
     ASSERT_NE(mj.m, nullptr);
     ASSERT_EQ(mj.m->nbody, 3);
     const Link& A = m.links[0];
-    Eigen::Matrix3d I;
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) I(a, b) = A.inertia(a, b);
-    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
-    std::vector<double> ours = {ev[2], ev[1], ev[0]}, ref(mj.m->body_inertia + 3, mj.m->body_inertia + 6);
-    std::sort(ref.rbegin(), ref.rend());
-    const double e = rel(ours, ref);
+    const double e = principal_moments_error(A.inertia, mj.m->body_inertia + 3);
     std::printf("merged arm+tool vs MuJoCo fusestatic: mass %.3e  COM %.3e  principal moments %.3e\n",
                 std::abs(A.mass - mj.m->body_mass[1]),
                 rel({A.com[0], A.com[1], A.com[2]}, {mj.m->body_ipos[3], mj.m->body_ipos[4], mj.m->body_ipos[5]}), e);
@@ -362,11 +367,5 @@ TEST(RigidUrdf, MissingInertialInferredFromCollisionGeometryAsMujoco) {
   ASSERT_NE(mj.m, nullptr);
   EXPECT_NEAR(L.mass, mj.m->body_mass[1], 1e-12);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(L.com[k], mj.m->body_ipos[3 + k], 1e-12);
-  Eigen::Matrix3d I;
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) I(a, b) = L.inertia(a, b);
-  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
-  std::vector<double> ours = {ev[2], ev[1], ev[0]}, ref(mj.m->body_inertia + 3, mj.m->body_inertia + 6);
-  std::sort(ref.rbegin(), ref.rend());
-  EXPECT_LT(rel(ours, ref), 1e-9);
+  EXPECT_LT(principal_moments_error(L.inertia, mj.m->body_inertia + 3), 1e-9);
 }

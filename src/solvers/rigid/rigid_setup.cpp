@@ -69,9 +69,27 @@ ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::v
                    "unknown robot file type \"" + ext + "\" (expected .urdf or an MJCF .xml)");
 }
 
+// A one-body articulation: link 0 (free, or welded to the world) with one collision shape.
+// The free joint carries the pose, so the link itself sits at the world origin.
+ArticulationModel single_body(const rigid::Link& L, const rigid::CollisionShape& s, std::vector<rigid::ShapeMesh> meshes) {
+  ArticulationModel m = rigid::empty_world();
+  m.links.push_back(L);
+  m.link_names.push_back(L.type == JointType::Free ? "freejoint" : "weld");
+  m.body_names.push_back("body");
+  m.body_link.push_back(0);
+  m.shapes.push_back(s);
+  m.meshes = std::move(meshes);
+  m.finalize_addresses();
+  if (L.type == JointType::Free) {
+    for (int k = 0; k < 3; ++k) m.qpos0[k] = 0;
+    m.qpos0[3] = 1;
+  }
+  return m;
+}
+
 // A free (or, with `fixed`, welded) single-body articulation from a shape and a density.
 ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const std::string& key, rigid::Placement& at) {
-  ArticulationModel m = rigid::empty_world();
+  std::vector<rigid::ShapeMesh> meshes;
   rigid::Link L;
   L.parent = -1;
   L.body = 1;
@@ -126,7 +144,7 @@ ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const 
       for (const auto& v : mesh->mesh.vertices) sm.vertices.push_back(V3{{v[0], v[1], v[2]}} - mp.com);
       for (const auto& f : mesh->mesh.faces)
         for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));
-      m.meshes.push_back(std::move(sm));
+      meshes.push_back(std::move(sm));
       s.type = rigid::ShapeType::Mesh;
       s.mesh = 0;
       break;
@@ -134,18 +152,7 @@ ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const 
     default:
       throw SceneError(o.loc, key + ".shape", "this shape cannot be a rigid body");
   }
-  m.links.push_back(L);
-  m.link_names.push_back(L.type == JointType::Free ? "freejoint" : "weld");
-  m.body_names.push_back("body");
-  m.body_link.push_back(0);
-  m.shapes.push_back(s);
-  m.finalize_addresses();
-  if (L.type == JointType::Free) {
-    // The free joint carries the pose: the link itself sits at the world origin.
-    for (int k = 0; k < 3; ++k) m.qpos0[k] = 0;
-    m.qpos0[3] = 1;
-  }
-  return m;
+  return single_body(L, s, std::move(meshes));
 }
 
 // A free body from the splat: the Gaussians' enclosed volume is filled (SPEC 2, dx =
@@ -185,7 +192,6 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
     lo = lo.cwiseMin(r);
     hi = hi.cwiseMax(r);
   }
-  ArticulationModel m = rigid::empty_world();
   rigid::Link L;
   L.parent = -1;
   L.body = 1;
@@ -200,23 +206,13 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
     s.size[k] = 0.5 * (hi[k] - lo[k]) + 0.5 * f.spacing;
     s.pos[k] = 0.5 * (hi[k] + lo[k]);
   }
-  m.links.push_back(L);
-  m.link_names.push_back(L.type == JointType::Free ? "freejoint" : "weld");
-  m.body_names.push_back("body");
-  m.body_link.push_back(0);
-  m.shapes.push_back(s);
-  m.finalize_addresses();
-  if (L.type == JointType::Free) {
-    for (int k = 0; k < 3; ++k) m.qpos0[k] = 0;
-    m.qpos0[3] = 1;
-  }
   for (int i = 0; i < 3; ++i) {
     init.c0[i] = c[i];
     for (int j = 0; j < 3; ++j) init.R0(i, j) = E(i, j);
   }
   at.pos = init.c0;
   rigid::mat_to_quat(init.R0, at.quat);
-  return m;
+  return single_body(L, s, {});
 }
 
 // The hinge/slide link of `range` named `joint` (scene names, without the object prefix).
