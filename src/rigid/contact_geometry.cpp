@@ -345,12 +345,12 @@ void reduce_and_push(std::vector<Contact>& c, std::vector<Contact>& out) {
     out.insert(out.end(), c.begin(), c.end());
     return;
   }
-  std::size_t deepest = 0;
-  for (std::size_t i = 1; i < c.size(); ++i)
-    if (c[i].depth > c[deepest].depth) deepest = i;
+  // Start from the first candidate (feature points come in a fixed order), not the deepest: a
+  // resting body rocks by round-off, and a deepest-first pick then changes the contact set
+  // every step, which defeats warm starting and makes it jitter.
   thread_local std::vector<double> dmin;
   dmin.assign(c.size(), kInf);
-  std::size_t pick = deepest;
+  std::size_t pick = 0;
   for (int k = 0; k < kMaxPerDirection; ++k) {
     out.push_back(c[pick]);
     dmin[pick] = -1;

@@ -327,8 +327,9 @@ TEST(RigidScene, BadRigidInputNamesTheKey) {
 }
 
 namespace {
-std::string donut_body(const std::string& rigid_extra, const std::string& body_extra, const std::string& gravity) {
-  return header(0.5, rigid_extra, gravity) + R"(
+std::string donut_body(const std::string& rigid_extra, const std::string& body_extra, const std::string& gravity,
+                       double duration = 0.5) {
+  return header(duration, rigid_extra, gravity) + R"(
 [mpm]
 cell_size = 0.01
 [splat]
@@ -389,7 +390,7 @@ TEST(RigidScene, SplatBodyCarriesItsGaussiansRigidly) {
 TEST(RigidScene, SplatBodyFallsAndRestsOnTheGround) {
   // The floor is a plane [[collider]] 10 cm below the donut (the scene's colliders are
   // obstacles for rigid bodies too); the default ground is off.
-  SceneRun run(donut_body("ground = false", "", "[0, 0, -9.81]") + R"(
+  SceneRun run(donut_body("ground = false", "", "[0, 0, -9.81]", 1.0) + R"(
 [[collider]]
 name = "floor"
 shape = "plane"
@@ -399,20 +400,31 @@ friction = 0.8
 )");
   const RigidSolver& r = run.rigid();
   const double z0 = r.qpos()[2];
-  run.world->advance_to(0.5);
-  // Lands on its bounding box: the centre ends at the box's half height above z = 0.
-  const rigid::CollisionShape& box = r.model().shapes[0];
-  const M3 R = rigid::quat_to_mat(r.qpos().data() + 3);
+  run.world->advance_to(1.0);
+  // Its collision shape is the filled volume's field plus surface points (shape frame = the
+  // world at the start): it comes to rest with its lowest surface point on the floor.
+  const rigid::CollisionShape& sh = r.model().shapes[0];
+  ASSERT_EQ(sh.type, rigid::ShapeType::Mesh);
+  const rigid::ShapeMesh& surface = r.model().meshes[static_cast<std::size_t>(sh.mesh)];
+  EXPECT_GT(surface.vertices.size(), 50u);
+  V3 p;
+  M3 R;
+  r.link_pose(0, p, R);
+  const M3 Rs = R * rigid::quat_to_mat(sh.quat);
+  const V3 c = p + R * sh.pos;
   double lowest = 1e9;
-  for (int c = 0; c < 8; ++c) {
-    const V3 l{{(c & 1 ? 1 : -1) * box.size[0], (c & 2 ? 1 : -1) * box.size[1], (c & 4 ? 1 : -1) * box.size[2]}};
-    lowest = std::min(lowest, (V3{{r.qpos()[0], r.qpos()[1], r.qpos()[2]}} + R * (box.pos + l))[2]);
-  }
+  for (const V3& v : surface.vertices) lowest = std::min(lowest, (c + Rs * v)[2]);
   EXPECT_LT(r.qpos()[2], z0);
   EXPECT_NEAR(lowest, -0.1, 2e-3);
   double v = 0;
   for (double x : r.qvel()) v = std::max(v, std::abs(x));
-  EXPECT_LT(v, 0.05);
+  EXPECT_LT(v, 1e-3);  // at rest, no jitter
+  // The Gaussians came down with it: none below the floor by more than a Gaussian's size.
+  const GaussianCloud g = run.world->gaussians();
+  double zmin = 1e9;
+  for (std::size_t i = 0; i < g.count; ++i) zmin = std::min(zmin, double(g.xyz[3 * i + 2]));
+  EXPECT_GT(zmin, -0.1 - 0.01);
+  EXPECT_LT(zmin, -0.1 + 0.02);
 }
 
 TEST(RigidScene, ArmSweepKnocksTheStackOver) {

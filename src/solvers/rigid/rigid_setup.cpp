@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <unordered_set>
 
 #include <Eigen/Eigenvalues>
 
+#include "geometry/occupancy_sdf.hpp"
 #include "rigid/dynamics.hpp"
 #include "rigid/mass_properties.hpp"
 #include "rigid/mjcf_loader.hpp"
@@ -155,10 +157,53 @@ ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const 
   return single_body(L, s, std::move(meshes));
 }
 
+// The collision shape of a splat body: the fill's inside cells as a signed distance field
+// (geometry/occupancy_sdf.hpp) plus points on its surface (particles in inside cells next to
+// an outside cell, one per 2 dx voxel) for the ground and other shapes' fields. The shape frame
+// is the world frame at the start (the grid is axis-aligned there).
+rigid::ShapeMesh splat_surface(const FillResult& f, const std::string& name) {
+  const std::array<int, 3> n = f.grid_dims;
+  const double dx = f.cell_size;
+  std::vector<std::uint8_t> inside(std::size_t(n[0]) * n[1] * n[2], 0);
+  auto cell = [&](const Vec3d& p, int* c) {
+    for (int a = 0; a < 3; ++a) c[a] = std::min(n[a] - 1, std::max(0, int(std::floor((p[a] - f.grid_origin[a]) / dx))));
+  };
+  auto at = [&](int i, int j, int k) { return (std::size_t(i) * n[1] + j) * n[2] + k; };
+  for (std::size_t p = 0; p < f.real_count; ++p) {
+    int c[3];
+    cell(f.positions[p], c);
+    inside[at(c[0], c[1], c[2])] = 1;
+  }
+  rigid::ShapeMesh sm;
+  sm.file = "splat body " + name;
+  sm.sdf = occupancy_sdf(inside, n, dx);
+  for (int a = 0; a < 3; ++a) {
+    sm.sdf_n[a] = n[a];
+    sm.sdf_origin[a] = f.grid_origin[a] + 0.5 * dx;  // nodes at the cell centres
+  }
+  sm.sdf_dx = dx;
+  std::unordered_set<long long> taken;
+  for (std::size_t p = 0; p < f.real_count; ++p) {
+    int c[3];
+    cell(f.positions[p], c);
+    bool surface = false;
+    for (int a = 0; a < 3 && !surface; ++a)
+      for (int s : {-1, 1}) {
+        int q[3] = {c[0], c[1], c[2]};
+        q[a] += s;
+        if (q[a] < 0 || q[a] >= n[a] || !inside[at(q[0], q[1], q[2])]) surface = true;
+      }
+    if (!surface) continue;
+    const long long key = ((long long)(c[0] / 2) * 4096 + c[1] / 2) * 4096 + c[2] / 2;
+    if (!taken.insert(key).second) continue;
+    sm.vertices.push_back(V3{{f.positions[p][0], f.positions[p][1], f.positions[p][2]}});
+  }
+  return sm;
+}
+
 // A free body from the splat: the Gaussians' enclosed volume is filled (SPEC 2, dx =
 // mpm.cell_size); the particles give the mass, centre of mass and inertia; the body axes are the
-// principal axes and its collision shape the box that bounds the particles in those axes
-// (half a particle spacing beyond the outermost ones).
+// principal axes; its collision shape is splat_surface's field.
 ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, rigid::Placement& at, RigidObjectInit& init) {
   const ObjectSpec& o = scene.objects[static_cast<std::size_t>(id)];
   FillOptions opt;
@@ -186,33 +231,28 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
   Eigen::Matrix3d E = eig.eigenvectors();
   if (E.determinant() < 0) E.col(2) = -E.col(2);
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-  for (std::size_t p = 0; p < f.real_count; ++p) {
-    const Eigen::Vector3d r = E.transpose() * (Eigen::Vector3d(f.positions[p][0], f.positions[p][1], f.positions[p][2]) - c);
-    lo = lo.cwiseMin(r);
-    hi = hi.cwiseMax(r);
-  }
   rigid::Link L;
   L.parent = -1;
   L.body = 1;
   L.type = o.rigid.fixed ? JointType::Fixed : JointType::Free;
   L.mass = mp * static_cast<double>(f.real_count);
   for (int k = 0; k < 3; ++k) L.inertia(k, k) = eig.eigenvalues()[k];
-  rigid::CollisionShape s;
-  s.type = rigid::ShapeType::Box;
-  s.link = 0;
-  s.friction = o.rigid.friction;
-  for (int k = 0; k < 3; ++k) {
-    s.size[k] = 0.5 * (hi[k] - lo[k]) + 0.5 * f.spacing;
-    s.pos[k] = 0.5 * (hi[k] + lo[k]);
-  }
   for (int i = 0; i < 3; ++i) {
     init.c0[i] = c[i];
     for (int j = 0; j < 3; ++j) init.R0(i, j) = E(i, j);
   }
   at.pos = init.c0;
   rigid::mat_to_quat(init.R0, at.quat);
-  return single_body(L, s, {});
+  // Shape frame = world at the start: x_link = R0^T (x_shape - c0).
+  rigid::CollisionShape s;
+  s.type = rigid::ShapeType::Mesh;
+  s.link = 0;
+  s.mesh = 0;
+  s.friction = o.rigid.friction;
+  const M3 Rt = transpose(init.R0);
+  rigid::mat_to_quat(Rt, s.quat);
+  s.pos = -1.0 * (Rt * init.c0);
+  return single_body(L, s, {splat_surface(f, o.name)});
 }
 
 // The hinge/slide link of `range` named `joint` (scene names, without the object prefix).
