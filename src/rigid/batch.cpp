@@ -1,5 +1,7 @@
 #include "rigid/batch.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "common/errors.hpp"
@@ -66,6 +68,9 @@ BatchLayout make_batch_layout(const std::vector<const ArticulationModel*>& model
     dof_parents(m.links.data(), m.nlinks(), b.dof_parent.data() + dof_off);
     b.qpos0.push_back(m.qpos0);
     b.timestep.push_back(m.timestep);
+    b.names.push_back(m.name);
+    b.shapes.push_back(m.shapes);
+    b.ground.push_back(m.ground);
     b.first_instance.push_back(static_cast<int>(b.instances.size()));
     const int n = m.nlinks();
     for (int c = 0; c < counts[k]; ++c) {
@@ -113,6 +118,94 @@ std::string batch_failure_message(const BatchStepResult& r, const BatchLayout& l
 
 void check_batch_result(const BatchStepResult& r, const BatchLayout& layout) {
   if (!r.ok()) throw NumericalError(batch_failure_message(r, layout));
+}
+
+BatchContactParams batch_contact_params(const ContactParams& c) {
+  if (c.restitution > 0)
+    throw InputError("rigid batch: restitution " + std::to_string(c.restitution) +
+                     " is not supported by the batch contact kernel (restitution must be 0)");
+  BatchContactParams p;
+  p.iterations = c.iterations;
+  p.tolerance = c.tolerance;
+  p.velocity_tolerance = c.velocity_tolerance;
+  p.friction = c.friction;
+  p.margin = c.margin;
+  p.correction = c.correction;
+  p.erp = c.erp;
+  p.slop = c.slop;
+  p.warm_start = c.warm_start;
+  p.warm_match = c.warm_match;
+  return p;
+}
+
+GroundSolverParams ground_solver_params(const BatchContactParams& p) {
+  GroundSolverParams g;
+  g.iterations = p.iterations;
+  g.tolerance = p.tolerance;
+  g.velocity_tolerance = p.velocity_tolerance;
+  g.margin = p.margin;
+  g.correction = static_cast<int>(p.correction);
+  g.erp = p.erp;
+  g.slop = p.slop;
+  g.warm_start = p.warm_start;
+  g.warm_match = p.warm_match;
+  g.max_contacts = p.max_contacts;
+  return g;
+}
+
+std::vector<BatchShape> prepare_ground_shapes(const BatchLayout& layout, const BatchContactParams& p,
+                                              std::vector<int>& model_shapes, std::vector<BatchGroundShapes>& report) {
+  auto bad = [](const std::string& what) { throw InputError("rigid batch contacts: " + what); };
+  if (p.max_contacts < 1 || p.max_contacts > 4096)
+    bad("max_contacts " + std::to_string(p.max_contacts) + " out of range [1, 4096]");
+  if (p.iterations < 0) bad("iterations must be >= 0");
+  if (!(p.margin >= 0) || !(p.slop >= 0) || !(p.erp >= 0 && p.erp <= 1) || !(p.friction >= 0) ||
+      !(p.warm_start >= 0) || !(p.warm_match >= 0) || !(p.tolerance >= 0) || !(p.velocity_tolerance >= 0))
+    bad("margin, slop, friction, tolerances and warm-start settings must be >= 0, erp in [0, 1]");
+  const int nm = static_cast<int>(layout.shapes.size());
+  model_shapes.assign(2 * static_cast<std::size_t>(nm), 0);
+  report.assign(nm, BatchGroundShapes{});
+  std::vector<BatchShape> out;
+  for (int k = 0; k < nm; ++k) {
+    const int first = layout.first_instance[k];
+    const int nlinks = first < static_cast<int>(layout.instances.size()) && layout.instances[first].model == k
+                           ? layout.instances[first].n
+                           : -1;  // no instance: links unknown here, checked against -1 only
+    const GroundPlane& gr = layout.ground[k];
+    model_shapes[2 * k] = static_cast<int>(out.size());
+    for (std::size_t i = 0; i < layout.shapes[k].size(); ++i) {
+      const CollisionShape& s = layout.shapes[k][i];
+      const std::string who = "model " + std::to_string(k) + " (" + layout.names[k] + ") shape " + std::to_string(i);
+      if (s.link < -1 || (nlinks >= 0 && s.link >= nlinks)) bad(who + ": link index " + std::to_string(s.link) + " out of range");
+      if (s.link < 0) { ++report[k].world_fixed; continue; }
+      if (!((s.contype & gr.conaffinity) || (gr.contype & s.conaffinity))) { ++report[k].masked; continue; }
+      if (s.type == ShapeType::Mesh) {
+        if (p.reject_unsupported)
+          bad(who + " is a mesh: mesh shapes are not supported by the batch contact kernel "
+                    "(sphere, capsule, box, cylinder are)");
+        ++report[k].meshes_skipped;
+        continue;
+      }
+      BatchShape b;
+      b.type = static_cast<int>(s.type);
+      b.link = s.link;
+      b.pos = s.pos;
+      b.Rl = quat_to_mat(s.quat);
+      b.size = s.size;
+      b.bound = shape_bound(s, nullptr);
+      // Pair friction: the larger given one (MuJoCo's rule, as ContactStepper), else the default.
+      b.mu = s.friction < 0 && gr.friction < 0 ? p.friction : std::max(s.friction, gr.friction);
+      out.push_back(b);
+      ++report[k].used;
+    }
+    model_shapes[2 * k + 1] = static_cast<int>(out.size()) - model_shapes[2 * k];
+  }
+  return out;
+}
+
+void batch_contacts_bad_integrator(Integrator integ) {
+  throw InputError("rigid batch contacts: integrator " + std::to_string(static_cast<int>(integ)) +
+                   " is not supported with ground contacts (SemiImplicitEuler or ImplicitFast)");
 }
 
 template class ArticulationBatch<ExecSpace>;

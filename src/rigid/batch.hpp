@@ -21,11 +21,21 @@
 // into a NumericalError (check_batch_result does). set_state() on an instance clears it.
 // Host state and inputs live in host mirrors; each array is copied to / from the device only
 // when the other side changed it (deep_copy on demand).
+// Ground contacts (opt-in, enable_ground_contacts; rigid/batch_contacts.hpp has the kernel
+// side): the plane z = 0 against each model's sphere, capsule, box and cylinder shapes
+// (ArticulationModel::shapes), PGS in generalised coordinates as ContactStepper does, with at
+// most max_contacts contacts per instance and step (the deepest kept, the others counted).
+// Mesh shapes are not supported in the kernel: skipped and counted per model
+// (ground_shapes_report), or InputError at enable time with reject_unsupported. Not in the
+// kernel: shape-shape contacts (self collision, between instances), joint limits, restitution,
+// static colliders. Instances of models without usable shapes run rigid::step unchanged; an
+// instance that finds no contact in a step gets exactly rigid::step's result.
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "backends/exec_space.hpp"
+#include "rigid/batch_contacts.hpp"
 #include "rigid/integrator.hpp"
 
 namespace splatsim::rigid {
@@ -33,6 +43,7 @@ namespace splatsim::rigid {
 static_assert(std::is_trivially_copyable<Link>::value, "Link is mirrored into device Views");
 static_assert(std::is_trivially_copyable<LinkState>::value, "LinkState lives in device Views");
 static_assert(std::is_trivially_copyable<PdController>::value, "PdController lives in device Views");
+static_assert(std::is_trivially_copyable<BatchShape>::value, "BatchShape lives in device Views");
 
 enum class BatchStatus : int { Ok = 0, NotPositiveDefinite = 1, NonFinite = 2 };
 const char* batch_status_name(BatchStatus s);
@@ -51,6 +62,7 @@ struct BatchInstance {
   int fext_off = 0;        // into fext (6 n doubles)
   int st_off = 0;          // into the LinkState work array (n)
   int work_off = 0;        // into the double work array (step_work_doubles + nq + nv)
+  int cw_off = 0, ci_off = 0;  // into the ground-contact buffers (set by enable_ground_contacts)
   double gravity[3] = {0, 0, -9.81};
 };
 
@@ -62,6 +74,9 @@ struct BatchLayout {
   std::vector<int> first_instance;     // per model, global index of its first instance
   std::vector<std::vector<double>> qpos0;  // per model
   std::vector<double> timestep;            // per model
+  std::vector<std::string> names;          // per model
+  std::vector<std::vector<CollisionShape>> shapes;  // per model (ground contacts)
+  std::vector<GroundPlane> ground;         // per model (friction, bitmasks)
   std::size_t nq_total = 0, nv_total = 0, fext_total = 0, st_total = 0, work_total = 0;
 };
 
@@ -88,6 +103,42 @@ std::string batch_failure_message(const BatchStepResult& r, const BatchLayout& l
 // Throws NumericalError with batch_failure_message if !r.ok().
 void check_batch_result(const BatchStepResult& r, const BatchLayout& layout);
 
+// ---------------------------------------------------------------- ground contacts (host side)
+struct BatchContactParams {
+  int iterations = 50;              // PGS sweeps (upper bound)
+  double tolerance = 1e-10;         // stop when the largest impulse change of a sweep is below this,
+  double velocity_tolerance = 1e-5; // or the largest row velocity change (m/s)
+  double friction = 0.5;            // Coulomb mu where neither the shape nor the ground gives one
+  double margin = 0.005;            // m: speculative contacts for gaps below this
+  PositionCorrection correction = PositionCorrection::SplitImpulse;
+  double erp = 0.2;                 // fraction of (depth - slop) removed per step
+  double slop = 1e-4;               // m: penetration left alone
+  double warm_start = 1.0;          // fraction of last step's impulses a matching contact starts from
+  double warm_match = 2e-3;         // m: same link, contact point (link frame) within this
+  int max_contacts = 16;            // per instance and step; more: the deepest kept, the rest counted
+  bool reject_unsupported = false;  // mesh shapes: InputError at enable instead of skipping them
+};
+// The batch equivalent of ContactStepper's settings (same fields); InputError if p asks for
+// restitution (not in the kernel). Joint limits, self collision and static colliders of p are
+// not in the kernel and are ignored.
+BatchContactParams batch_contact_params(const ContactParams& p);
+
+// Per model: how many of its shapes collide with the ground in the kernel, and why the others
+// do not.
+struct BatchGroundShapes {
+  int used = 0;            // sphere, capsule, box, cylinder on a link
+  int meshes_skipped = 0;  // mesh shapes (not supported in the kernel)
+  int world_fixed = 0;     // shapes on the world (link -1): never collide with the ground
+  int masked = 0;          // contype/conaffinity do not meet the ground's
+};
+
+// Ground shapes of every model, concatenated (model_shapes: offset and count per model); throws
+// InputError on bad parameters, a shape link out of range, or (reject_unsupported) a mesh shape.
+std::vector<BatchShape> prepare_ground_shapes(const BatchLayout& layout, const BatchContactParams& p,
+                                              std::vector<int>& model_shapes, std::vector<BatchGroundShapes>& report);
+GroundSolverParams ground_solver_params(const BatchContactParams& p);
+[[noreturn]] void batch_contacts_bad_integrator(Integrator integ);
+
 // ---------------------------------------------------------------- kernel
 template <class Space>
 struct BatchStepKernel {
@@ -107,6 +158,13 @@ struct BatchStepKernel {
   bool euler_implicit_damping = false, dense = false;
   int nsteps = 1;
   long step0 = 0;
+  // Ground contacts (contacts false: none, the Views below are empty).
+  bool contacts = false;
+  Kokkos::View<const BatchShape*, mem> shapes;
+  Kokkos::View<const int*, mem> model_shapes;  // 2 per model: offset into shapes, count
+  Kokkos::View<double*, mem> cwork;
+  Kokkos::View<int*, mem> cint, cstat;
+  GroundSolverParams gp;
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i, int& nfail) const {
     if (status(i) != 0) { ++nfail; return; }
@@ -132,11 +190,18 @@ struct BatchStepKernel {
     const StepWork w = carve_step_work(st.data() + I.st_off, wbuf, I.n, I.nq, I.nv);
     double* qb = wbuf + step_work_doubles(I.n, I.nq, I.nv);  // state before the step
     double* vb = qb + I.nq;
+    const int ns = contacts ? model_shapes(2 * I.model + 1) : 0;
+    const BatchShape* sh = ns > 0 ? shapes.data() + model_shapes(2 * I.model) : nullptr;
+    GroundWork g{};
+    if (ns > 0)
+      g = carve_ground_work(cwork.data() + I.cw_off, cint.data() + I.ci_off, cstat.data() + kGroundStats * i, I.nv,
+                            gp.max_contacts);
     for (int s = 0; s < nsteps; ++s) {
       for (int k = 0; k < I.nq; ++k) qb[k] = q[k];
       for (int k = 0; k < I.nv; ++k) vb[k] = v[k];
       int code = 0;
-      if (!rigid::step(c, q, v, w)) {
+      const bool ok = ns > 0 ? ground_contact_step(c, sh, ns, gp, q, v, w, g) : rigid::step(c, q, v, w);
+      if (!ok) {
         code = static_cast<int>(BatchStatus::NotPositiveDefinite);
       } else {
         bool finite = true;
@@ -217,6 +282,21 @@ class ArticulationBatch {
   // to the device first; after writing a View on the device call device_modified(which) so
   // the next host read copies it back and no stale host copy overwrites it.
   enum class Array : int { Qpos, Qvel, Tau, Fext, Springref, Pd };
+  // ---- ground contacts (plane z = 0; see the header comment). enable: from each model's
+  // shapes (InputError on bad parameters, or on mesh shapes with reject_unsupported); resets
+  // warm starts and statistics. The integrator must be SemiImplicitEuler or ImplicitFast while
+  // enabled (step() throws InputError otherwise). set_state() clears the instance's warm start.
+  void enable_ground_contacts(const BatchContactParams& p = {});
+  void disable_ground_contacts();
+  bool ground_contacts_enabled() const { return contacts_on_; }
+  const BatchContactParams& ground_contact_params() const { return cparams_; }
+  const std::vector<BatchGroundShapes>& ground_shapes_report() const { return shape_report_; }  // per model
+  int ground_meshes_skipped() const;           // mesh shapes skipped, all models
+  int ground_contacts(int i);                  // contacts of instance i in its last step
+  int ground_contact_iterations(int i);        // PGS sweeps of its last step
+  long ground_contacts_dropped(int i);         // contacts over max_contacts, since enabling
+  int ground_overflow_steps(int i);            // its steps that dropped some
+  long ground_contacts_dropped_total();        // all instances
   DView<double> device_qpos() { return qpos_.device(); }
   DView<double> device_qvel() { return qvel_.device(); }
   DView<double> device_tau() { return tau_.device(); }
@@ -264,6 +344,17 @@ class ArticulationBatch {
   Mirrored<PdController> pd_;
   Mirrored<int> status_;
   Mirrored<long> fail_step_;
+  // Ground contacts.
+  bool contacts_on_ = false;
+  BatchContactParams cparams_;
+  GroundSolverParams gp_;
+  std::vector<BatchGroundShapes> shape_report_;
+  DView<BatchShape> shapes_;
+  DView<int> model_shapes_;
+  DView<double> cwork_;
+  DView<int> cint_;
+  Mirrored<int> cstat_;
+  int ground_stat(int i, int which);
 };
 
 // ---------------------------------------------------------------- implementation
@@ -331,6 +422,7 @@ void ArticulationBatch<Space>::set_state(int i, const std::vector<double>& q, co
   double* hv = qvel_.host_write();
   for (int k = 0; k < I.nq; ++k) hq[I.q_off + k] = q[k];
   for (int k = 0; k < I.nv; ++k) hv[I.v_off + k] = v[k];
+  if (contacts_on_) cstat_.host_write()[kGroundStats * i + kStatPrevious] = 0;
   if (status_.host_read()[i] != 0) {
     status_.host_write()[i] = 0;
     fail_step_.host_write()[i] = -1;
@@ -427,6 +519,8 @@ void ArticulationBatch<Space>::device_modified(Array a) {
 template <class Space>
 BatchStepResult ArticulationBatch<Space>::step(int nsteps) {
   if (nsteps < 0) batch_bad_index(nsteps, 0);
+  if (contacts_on_ && integrator != Integrator::SemiImplicitEuler && integrator != Integrator::ImplicitFast)
+    batch_contacts_bad_integrator(integrator);
   BatchStepKernel<Space> k;
   k.links = links_;
   k.dof_parent = dof_parent_;
@@ -447,6 +541,15 @@ BatchStepResult ArticulationBatch<Space>::step(int nsteps) {
   k.dense = dense;
   k.nsteps = nsteps;
   k.step0 = steps_done_;
+  if (contacts_on_) {
+    k.contacts = true;
+    k.shapes = shapes_;
+    k.model_shapes = model_shapes_;
+    k.cwork = cwork_;
+    k.cint = cint_;
+    k.cstat = cstat_.device();
+    k.gp = gp_;
+  }
   int nfail = 0;
   const int n = size();
   constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, memory_space>::accessible;
@@ -464,6 +567,7 @@ BatchStepResult ArticulationBatch<Space>::step(int nsteps) {
   }
   steps_done_ += nsteps;
   qpos_.device_newer = qvel_.device_newer = true;
+  if (contacts_on_) cstat_.device_newer = true;
   BatchStepResult r;
   r.failed = nfail;
   if (nfail > 0) {
@@ -500,6 +604,82 @@ std::vector<int> ArticulationBatch<Space>::failed_instances() {
   for (int i = 0; i < size(); ++i)
     if (s[i] != 0) out.push_back(i);
   return out;
+}
+
+template <class Space>
+void ArticulationBatch<Space>::enable_ground_contacts(const BatchContactParams& p) {
+  std::vector<int> ms;
+  std::vector<BatchGroundShapes> report;
+  const std::vector<BatchShape> sh = prepare_ground_shapes(layout_, p, ms, report);  // validates p
+  cparams_ = p;
+  gp_ = ground_solver_params(p);
+  shape_report_ = report;
+  std::size_t cw = 0, ci = 0;
+  for (BatchInstance& I : layout_.instances) {
+    I.cw_off = I.ci_off = 0;
+    if (ms[2 * I.model + 1] == 0) continue;
+    I.cw_off = static_cast<int>(cw);
+    I.ci_off = static_cast<int>(ci);
+    cw += (ground_work_doubles(I.nv, p.max_contacts) + 7) / 8 * 8;  // 64-byte lines, as the other slices
+    ci += (ground_work_ints(I.nv, p.max_contacts) + 15) / 16 * 16;
+  }
+  if (cw > 2147483647 || ci > 2147483647) batch_bad_index(static_cast<long>(cw), 2147483647);
+  auto hi = Kokkos::create_mirror_view(inst_);
+  for (std::size_t k = 0; k < layout_.instances.size(); ++k) hi(k) = layout_.instances[k];
+  Kokkos::deep_copy(inst_, hi);
+  shapes_ = DView<BatchShape>("rigid_batch_ground_shapes", sh.size());
+  auto hs = Kokkos::create_mirror_view(shapes_);
+  for (std::size_t k = 0; k < sh.size(); ++k) hs(k) = sh[k];
+  Kokkos::deep_copy(shapes_, hs);
+  model_shapes_ = DView<int>("rigid_batch_ground_model_shapes", ms.size());
+  auto hm = Kokkos::create_mirror_view(model_shapes_);
+  for (std::size_t k = 0; k < ms.size(); ++k) hm(k) = ms[k];
+  Kokkos::deep_copy(model_shapes_, hm);
+  cwork_ = DView<double>("rigid_batch_ground_work", cw);
+  cint_ = DView<int>("rigid_batch_ground_ints", ci);
+  cstat_.allocate("rigid_batch_ground_stats", kGroundStats * layout_.instances.size());
+  contacts_on_ = true;
+}
+
+template <class Space>
+void ArticulationBatch<Space>::disable_ground_contacts() {
+  contacts_on_ = false;
+  shape_report_.clear();
+  shapes_ = DView<BatchShape>();
+  model_shapes_ = DView<int>();
+  cwork_ = DView<double>();
+  cint_ = DView<int>();
+  cstat_.allocate("rigid_batch_ground_stats", 0);
+}
+
+template <class Space>
+int ArticulationBatch<Space>::ground_meshes_skipped() const {
+  int n = 0;
+  for (const BatchGroundShapes& r : shape_report_) n += r.meshes_skipped;
+  return n;
+}
+
+template <class Space>
+int ArticulationBatch<Space>::ground_stat(int i, int which) {
+  checked(i);
+  if (!contacts_on_) return 0;
+  return cstat_.host_read()[kGroundStats * i + which];
+}
+
+template <class Space>
+int ArticulationBatch<Space>::ground_contacts(int i) { return ground_stat(i, kStatContacts); }
+template <class Space>
+int ArticulationBatch<Space>::ground_contact_iterations(int i) { return ground_stat(i, kStatIterations); }
+template <class Space>
+long ArticulationBatch<Space>::ground_contacts_dropped(int i) { return ground_stat(i, kStatDropped); }
+template <class Space>
+int ArticulationBatch<Space>::ground_overflow_steps(int i) { return ground_stat(i, kStatOverflowSteps); }
+
+template <class Space>
+long ArticulationBatch<Space>::ground_contacts_dropped_total() {
+  long n = 0;
+  for (int i = 0; i < size(); ++i) n += ground_contacts_dropped(i);
+  return n;
 }
 
 extern template class ArticulationBatch<ExecSpace>;

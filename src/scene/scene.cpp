@@ -496,7 +496,8 @@ void parse_controller(const Table& t, RigidObjectSpec& r) {
 void parse_rigid_object(const Table& t, ObjectSpec& o) {
   t.allow_only({"name", "solver", "robot", "position", "rotation", "floating_base", "initial", "controller",
                 "shape", "center", "size", "radius", "height", "axis", "file", "scale", "material", "fixed",
-                "velocity", "angular_velocity", "friction", "select", "fill", "sample_spacing", "seed"});
+                "velocity", "angular_velocity", "friction", "select", "fill", "sample_spacing", "seed", "color",
+                "opacity", "gaussian_spacing"});
   RigidObjectSpec& r = o.rigid;
   r.rotation_deg = t.vec3("rotation").value_or(r.rotation_deg);
   if (t.has("robot")) {
@@ -527,6 +528,8 @@ void parse_rigid_object(const Table& t, ObjectSpec& o) {
     if (auto f = t.table("fill")) parse_fill(*f, o.fill, o.sample_spacing);
     t.check(!o.fill.interior_gaussians && o.fill.ghost_spacing == 0, "fill",
             "a rigid body takes only fill.threshold (no interior Gaussians or ghosts)");
+    for (const char* k : {"color", "opacity", "gaussian_spacing"})
+      if (t.has(k)) t.fail(k, "not allowed with `select` (the body is drawn by its own Gaussians)");
   } else {
     for (const char* k : {"fill", "sample_spacing", "seed"})
       if (t.has(k)) t.fail(k, "only allowed with `select` (a rigid body from the splat)");
@@ -555,6 +558,13 @@ void parse_rigid_object(const Table& t, ObjectSpec& o) {
   }
   o.velocity = t.vec3("velocity").value_or(o.velocity);
   r.angular_velocity = t.vec3("angular_velocity").value_or(r.angular_velocity);
+  o.color = t.vec3("color").value_or(o.color);
+  for (double c : o.color) t.check(c >= 0 && c <= 1, "color", "every component must be in [0, 1], got " + fmt(c));
+  o.opacity = t.number("opacity", o.opacity);
+  t.check(o.opacity > 0 && o.opacity < 1, "opacity", "must be in (0, 1), got " + fmt(o.opacity));
+  r.gaussian_spacing = t.number("gaussian_spacing", r.gaussian_spacing);
+  t.check(r.gaussian_spacing == 0 || r.gaussian_spacing >= 1e-4, "gaussian_spacing",
+          "must be 0 (no Gaussians) or >= 1e-4 m, got " + fmt(r.gaussian_spacing));
   if (t.has("friction")) {
     r.friction = *t.number("friction");
     t.check(r.friction >= 0, "friction", "must be >= 0, got " + fmt(r.friction));

@@ -96,6 +96,7 @@ struct RigidObjectSpec {
   bool fixed = false;             // shape bodies: welded to the world (a static obstacle)
   Vec3d angular_velocity{0, 0, 0};  // rad/s, world frame (shape bodies and floating bases)
   double friction = -1;           // Coulomb coefficient of its shapes; < 0: rigid.friction
+  double gaussian_spacing = 0.005;  // m: surfel Gaussians on its shapes in the 3DGS export; 0: none
   std::vector<JointValue> initial;  // initial joint positions (rad / m); others: the file's reference
   // PD controller (absent: joints are passive). Gains per joint or one value for every joint.
   bool controlled = false;

@@ -499,3 +499,52 @@ TEST(RigidScene, PositionAndVelocityActuatorsGiveTheGains) {
   EXPECT_EQ(scene_gains.rigid().stepper().pd[0].kd, 3.0);
   std::filesystem::remove(path);
 }
+
+TEST(RigidScene, VirtualBodiesAreDrawnAsSurfelsThatRideThem) {
+  // A tumbling box with surfels every 1 cm: about area / s^2 of them, all on its surface at the
+  // start and after it has flown and turned, oriented along the face normals.
+  SceneRun run(header(0.4, "ground = false", "[0, 0, -9.81]") + R"(
+[[object]]
+name = "crate"
+solver = "rigid"
+shape = "box"
+center = [0, 0, 1]
+size = [0.2, 0.3, 0.1]
+angular_velocity = [2.0, -3.0, 1.0]
+velocity = [0.5, 0, 0]
+color = [0.9, 0.2, 0.1]
+gaussian_spacing = 0.01
+material = { density = 500 }
+)");
+  const RigidSolver& r = run.rigid();
+  const auto on_surface_error = [&](const GaussianCloud& g) {
+    V3 p;
+    M3 R;
+    r.link_pose(0, p, R);
+    double worst = 0, normal_worst = 0;
+    for (std::size_t i = 0; i < g.count; ++i) {
+      const V3 l = rigid::mtv(R, V3{{g.xyz[3 * i], g.xyz[3 * i + 1], g.xyz[3 * i + 2]}} - p);
+      const double h[3] = {0.1, 0.15, 0.05};
+      double out = -1e9;  // box SDF inside / on the surface
+      int face = 0;
+      for (int a = 0; a < 3; ++a)
+        if (std::abs(l[a]) - h[a] > out) { out = std::abs(l[a]) - h[a]; face = a; }
+      worst = std::max(worst, std::abs(out));
+      // The surfel's thin axis (its local z) is the face normal.
+      const double q[4] = {g.rot[4 * i], g.rot[4 * i + 1], g.rot[4 * i + 2], g.rot[4 * i + 3]};
+      const V3 zl = rigid::mtv(R, rigid::quat_to_mat(q) * V3{{0, 0, 1}});
+      normal_worst = std::max(normal_worst, 1 - std::abs(zl[face]));
+    }
+    return std::make_pair(worst, normal_worst);
+  };
+  const GaussianCloud g0 = run.world->gaussians();
+  EXPECT_NEAR(double(g0.count), 0.22 / 1e-4, 10);
+  EXPECT_NEAR(0.5 + kShC0 * g0.f_dc[0], 0.9, 1e-6);
+  const auto e0 = on_surface_error(g0);
+  run.world->advance_to(0.4);
+  const auto e1 = on_surface_error(run.world->gaussians());
+  EXPECT_LT(e0.first, 1e-6);
+  EXPECT_LT(e1.first, 1e-5);  // float storage of positions 1 m from the origin
+  EXPECT_LT(e0.second, 1e-5);
+  EXPECT_LT(e1.second, 1e-5);
+}

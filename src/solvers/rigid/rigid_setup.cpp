@@ -386,6 +386,14 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
     if (any_ctrl) init.motor_schedule = rigid::PdSchedule(times, std::move(control_table));
     init.schedule = rigid::PdSchedule(std::move(times), std::move(targets));
   }
+  // Virtual assets drawn as surfel Gaussians on their shapes, at the initial pose.
+  const std::vector<rigid::LinkState> st = rigid::forward_kinematics(s.model, s.qpos);
+  for (const RigidObjectInit& init : s.objects) {
+    const ObjectSpec& o = scene.objects[static_cast<std::size_t>(init.scene_index)];
+    if (o.from_splat || o.rigid.gaussian_spacing <= 0) continue;
+    append_surface_gaussians(s.model, st, init.range.shape_begin, init.range.shape_end, o.rigid.gaussian_spacing, o.color,
+                             o.opacity, static_cast<std::uint64_t>(init.scene_index) + 1, s.surfels);
+  }
   return s;
 }
 

@@ -11,6 +11,7 @@
 #include "rigid/integrator.hpp"
 #include "rigid/pd_schedule.hpp"
 #include "scene/scene.hpp"
+#include "solvers/rigid/surface_gaussians.hpp"
 
 namespace splatsim {
 
@@ -35,6 +36,7 @@ struct RigidSetup {
   std::vector<double> qpos, qvel;  // initial state
   std::vector<rigid::PdController> pd;  // nv: gains and initial targets
   std::vector<std::string> warnings;    // e.g. elements of a robot file that were skipped
+  SurfaceGaussians surfels;             // virtual assets as Gaussians (rigid.gaussian_spacing)
 };
 
 RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids);

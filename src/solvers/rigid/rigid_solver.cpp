@@ -80,41 +80,69 @@ RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup se
   stepper_->statics = collider_statics(scene, assets);
   fext_.assign(6 * static_cast<std::size_t>(model_.nlinks()), 0.0);
   update_poses();
+  // Gaussians that ride links: the splat's (splat bodies) and the virtual assets' surfels.
   std::vector<std::uint32_t> sources;
-  for (std::size_t k = 0; k < objects_.size(); ++k)
-    for (std::uint32_t g : objects_[k].gaussians) {
+  std::vector<int> links;
+  for (const RigidObjectInit& o : objects_)
+    for (std::uint32_t g : o.gaussians) {
       sources.push_back(g);
-      driven_object_.push_back(static_cast<int>(k));
-      const float* x = assets.splat->xyz.data() + 3 * static_cast<std::size_t>(g);
-      driven_offset_.push_back(V3{{double(x[0]), double(x[1]), double(x[2])}} - objects_[k].c0);
+      links.push_back(o.range.link_begin);
     }
-  if (!sources.empty()) {
-    driven_ = DrivenGaussians(assets.splat, std::move(sources));
-    driven_x_ = DrivenGaussians::Positions("splatsim::rigid::gaussian_x", driven_.size());
-    driven_F_ = DrivenGaussians::Deformations("splatsim::rigid::gaussian_F", driven_.size());
+  if (!sources.empty()) add_riders(assets.splat, std::move(sources), std::move(links));
+  if (setup.surfels.cloud && setup.surfels.cloud->count > 0) {
+    std::vector<std::uint32_t> all(setup.surfels.cloud->count);
+    for (std::uint32_t g = 0; g < all.size(); ++g) all[g] = g;
+    add_riders(setup.surfels.cloud, std::move(all), std::move(setup.surfels.link));
   }
 }
 
-void RigidSolver::append_gaussians(GaussianCloud& cloud) const {
-  if (driven_.size() == 0) return;
-  // x = c(t) + R(t) R0^T (x0 - c0), F = R(t) R0^T: a rigid motion of every Gaussian.
-  std::vector<M3> Rrel(objects_.size());
-  for (std::size_t k = 0; k < objects_.size(); ++k)
-    if (!objects_[k].gaussians.empty())
-      Rrel[k] = st_[static_cast<std::size_t>(objects_[k].range.link_begin)].Rw * transpose(objects_[k].R0);
-  auto hx = Kokkos::create_mirror_view(driven_x_);
-  auto hF = Kokkos::create_mirror_view(driven_F_);
-  for (int t = 0; t < driven_.size(); ++t) {
-    const std::size_t k = static_cast<std::size_t>(driven_object_[static_cast<std::size_t>(t)]);
-    const V3 x = st_[static_cast<std::size_t>(objects_[k].range.link_begin)].pw + Rrel[k] * driven_offset_[static_cast<std::size_t>(t)];
-    for (int a = 0; a < 3; ++a) {
-      hx(t, a) = Real(x[a]);
-      for (int b = 0; b < 3; ++b) hF(t, a, b) = Real(Rrel[k](a, b));
-    }
+void RigidSolver::add_riders(std::shared_ptr<const GaussianCloud> cloud, std::vector<std::uint32_t> sources,
+                             std::vector<int> links) {
+  // Offsets in the link frame at the start: x0 = p0 + R0 offset.
+  Riders r;
+  for (std::size_t t = 0; t < sources.size(); ++t) {
+    const float* x = cloud->xyz.data() + 3 * static_cast<std::size_t>(sources[t]);
+    const V3 x0{{double(x[0]), double(x[1]), double(x[2])}};
+    const int l = links[t];
+    r.offset.push_back(l < 0 ? x0 : rigid::mtv(st_[static_cast<std::size_t>(l)].Rw, x0 - st_[static_cast<std::size_t>(l)].pw));
   }
-  Kokkos::deep_copy(driven_x_, hx);
-  Kokkos::deep_copy(driven_F_, hF);
-  driven_.append(cloud, driven_x_, driven_F_);
+  r.link = std::move(links);
+  r.gaussians = DrivenGaussians(std::move(cloud), std::move(sources));
+  r.x = DrivenGaussians::Positions("splatsim::rigid::gaussian_x", r.gaussians.size());
+  r.F = DrivenGaussians::Deformations("splatsim::rigid::gaussian_F", r.gaussians.size());
+  r.gaussians.initial_state(r.x, r.F);
+  riders_.push_back(std::move(r));
+  if (R0_.empty())
+    for (const rigid::LinkState& ls : st_) R0_.push_back(ls.Rw);
+}
+
+std::size_t RigidSolver::device_bytes() const {
+  std::size_t b = 0;
+  for (const Riders& r : riders_) b += r.gaussians.device_bytes() + static_cast<std::size_t>(r.gaussians.size()) * 12 * sizeof(Real);
+  return b;
+}
+
+void RigidSolver::append_gaussians(GaussianCloud& cloud) const {
+  // x = p(t) + R(t) offset, F = R(t) R(0)^T: a rigid motion of every Gaussian.
+  std::vector<M3> Rrel(st_.size());
+  for (std::size_t l = 0; l < st_.size(); ++l) Rrel[l] = st_[l].Rw * transpose(R0_[l]);
+  for (const Riders& r : riders_) {
+    auto hx = Kokkos::create_mirror_view(r.x);
+    auto hF = Kokkos::create_mirror_view(r.F);
+    for (int t = 0; t < r.gaussians.size(); ++t) {
+      const int l = r.link[static_cast<std::size_t>(t)];
+      if (l < 0) continue;  // fixed in the world: initial_state already holds it
+      const rigid::LinkState& ls = st_[static_cast<std::size_t>(l)];
+      const V3 x = ls.pw + ls.Rw * r.offset[static_cast<std::size_t>(t)];
+      for (int a = 0; a < 3; ++a) {
+        hx(t, a) = Real(x[a]);
+        for (int b = 0; b < 3; ++b) hF(t, a, b) = Real(Rrel[static_cast<std::size_t>(l)](a, b));
+      }
+    }
+    Kokkos::deep_copy(r.x, hx);
+    Kokkos::deep_copy(r.F, hF);
+    r.gaussians.append(cloud, r.x, r.F);
+  }
 }
 
 void RigidSolver::update_poses() { st_ = rigid::forward_kinematics(model_, qpos_); }

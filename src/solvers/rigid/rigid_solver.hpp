@@ -27,9 +27,7 @@ class RigidSolver final : public Solver {
   std::string name() const override { return "rigid"; }
   std::size_t particle_count() const override { return 0; }
   // The model and state are host memory; the Gaussians that bodies carry are on the device.
-  std::size_t device_bytes() const override {
-    return driven_.device_bytes() + static_cast<std::size_t>(driven_.size()) * 12 * sizeof(Real);
-  }
+  std::size_t device_bytes() const override;
   double stable_dt(double cfl) const override;
   void advance_pre_coupling(double dt) override;   // PD targets for the end of the step
   void advance_post_coupling(double dt) override;  // the step, with the couplers' wrenches
@@ -66,13 +64,18 @@ class RigidSolver final : public Solver {
   std::vector<double> qpos_, qvel_;
   std::vector<double> fext_;  // 6 per link, link frame at its origin, [torque; force]
   std::vector<rigid::LinkState> st_;  // link poses at qpos_
-  // Splat Gaussians riding rigid bodies: per Gaussian its link and offset from the body's
-  // centre of mass at the start (world axes); per body the start rotation R0.
-  DrivenGaussians driven_;
-  std::vector<int> driven_object_;
-  std::vector<rigid::V3> driven_offset_;
-  mutable DrivenGaussians::Positions driven_x_;
-  mutable DrivenGaussians::Deformations driven_F_;
+  // Gaussians riding links (a splat body's own, the surfels of virtual assets): per Gaussian its
+  // link (-1: fixed in the world) and its offset in the link frame; R0_ the links' start rotations.
+  struct Riders {
+    DrivenGaussians gaussians;
+    std::vector<int> link;
+    std::vector<rigid::V3> offset;
+    DrivenGaussians::Positions x;
+    DrivenGaussians::Deformations F;
+  };
+  std::vector<Riders> riders_;
+  std::vector<rigid::M3> R0_;
+  void add_riders(std::shared_ptr<const GaussianCloud> cloud, std::vector<std::uint32_t> sources, std::vector<int> links);
   double dt_cap_ = 0;
   double time_ = 0;
   bool failed_ = false;
