@@ -548,3 +548,29 @@ material = { density = 500 }
   EXPECT_LT(e0.second, 1e-5);
   EXPECT_LT(e1.second, 1e-5);
 }
+
+TEST(RigidScene, DivergingRobotIsReportedWithObjectJointAndTime) {
+  // kp = 1e9 with explicit (semi-implicit Euler) PD at dt = 2 ms diverges: the guard names the
+  // object, the joint and the time, as a NumericalError (exit code 3 in the CLI).
+  SceneRun run(header(2.0, "integrator = \"semi_implicit_euler\"\nground = false\nself_collision = false") + R"(
+[[object]]
+name = "arm"
+solver = "rigid"
+robot = ")" + kIiwa + R"("
+gaussian_spacing = 0
+[object.initial]
+lbr_iiwa_joint_2 = 0.3
+[object.controller]
+kp = 1e9
+)");
+  try {
+    run.world->advance_to(2.0);
+    FAIL() << "no numerical failure";
+  } catch (const NumericalError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("rigid object \"arm\""), std::string::npos) << m;
+    EXPECT_NE(m.find("joint \"arm/lbr_iiwa_joint_"), std::string::npos) << m;
+    EXPECT_NE(m.find(" at t = "), std::string::npos) << m;
+    EXPECT_LT(run.world->time(), 2.0);
+  }
+}

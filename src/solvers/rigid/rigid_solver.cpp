@@ -204,11 +204,12 @@ void RigidSolver::check(double t, double dt) const {
     for (const RigidObjectInit& o : objects_)
       if (link >= o.range.link_begin && link < o.range.link_end) object = o.range.name;
     std::ostringstream os;
-    os << "rigid object \"" << object << "\", joint \"" << (link >= 0 ? model_.link_names[link] : "?") << "\": " << what
-       << " at t = " << t << " s (dt = " << dt << " s)";
+    if (link >= 0) os << "rigid object \"" << object << "\", joint \"" << model_.link_names[link] << "\": ";
+    else os << "rigid objects: ";
+    os << what << " at t = " << t << " s (dt = " << dt << " s)";
     throw NumericalError(os.str());
   };
-  if (failed_) fail("the mass matrix is not positive definite", -1);
+  if (failed_) fail("the mass matrix (with the implicit PD and damping terms) is not positive definite", -1);
   for (int i = 0; i < model_.nlinks(); ++i) {
     const rigid::Link& L = model_.links[i];
     for (int k = 0; k < L.nq; ++k)
