@@ -10,6 +10,7 @@
 #include "io/ply_gaussians.hpp"
 #include "io/ply_info.hpp"
 #include "assets/mesh_info.hpp"
+#include "rigid/robot_info.hpp"
 #include "assets/assets.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
@@ -59,7 +60,13 @@ int cmd_info(const std::string& path, bool json) {
       // not a splat: try it as a mesh below
     }
   }
-  if (!looks_like_mesh_path(path)) throw InputError(path + ": unsupported file kind '" + ext + "' (splat .ply, or a mesh: .obj .stl .ply .gltf .glb .dae)");
+  if (rigid::looks_like_robot_path(path)) {
+    std::cout << (json ? rigid::robot_info_json(path) : rigid::robot_info_text(path)) << "\n";
+    return kExitOk;
+  }
+  if (!looks_like_mesh_path(path))
+    throw InputError(path + ": unsupported file kind '" + ext +
+                     "' (splat .ply, a mesh: .obj .stl .ply .gltf .glb .dae, or a robot: .urdf, MJCF .xml)");
   const MeshInfo info = mesh_info(path);
   std::cout << (json ? mesh_info_json(info) : format_mesh_info(info)) << "\n";
   return kExitOk;
@@ -81,7 +88,8 @@ int main(int argc, char** argv) {
   plan->add_option("scene", scene_path, "Scene file (.toml)")->required();
   plan->add_flag("--json", json, "Machine-readable output");
 
-  CLI::App* info = app.add_subcommand("info", "Describe a file: a 3DGS .ply (count, SH degree, bounds) or a mesh (faces, watertight, volume)");
+  CLI::App* info = app.add_subcommand(
+      "info", "Describe a file: a 3DGS .ply (count, SH degree, bounds), a mesh (faces, watertight, volume) or a robot (.urdf, MJCF .xml: joints, masses, shapes, actuators)");
   info->add_option("file", file, "File to describe")->required();
   info->add_flag("--json", json, "Machine-readable output");
 

@@ -574,3 +574,25 @@ kp = 1e9
     EXPECT_LT(run.world->time(), 2.0);
   }
 }
+
+TEST(RigidScene, InfoDescribesRobotFiles) {
+  // `splatsim info` on a URDF and an MJCF file: joints, dofs and actuators, as JSON.
+  const std::string out = (std::filesystem::temp_directory_path() / "splatsim_robot_info.json").string();
+  const std::string cmd = std::string("\"") + SPLATSIM_EXE + "\" info --json \"" + kAcrobot + "\" > \"" + out + "\"";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(out);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string j = text.str();
+  EXPECT_NE(j.find("\"nv\": 2"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"type\": \"motor\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"gear\": 2.0"), std::string::npos) << j;
+  const std::string cmd2 = std::string("\"") + SPLATSIM_EXE + "\" info \"" + kIiwa + "\" > \"" + out + "\"";
+  ASSERT_EQ(std::system(cmd2.c_str()), 0);
+  std::ifstream in2(out);
+  std::stringstream t2;
+  t2 << in2.rdbuf();
+  EXPECT_NE(t2.str().find("nq 7, nv 7"), std::string::npos) << t2.str();
+  EXPECT_NE(t2.str().find("8 mesh"), std::string::npos) << t2.str();
+  std::filesystem::remove(out);
+}
