@@ -7,9 +7,19 @@
 //   for t in 1 2; do OMP_NUM_THREADS=$t OMP_PROC_BIND=false build/openmp/bench/bench_rigid_batch; done
 // Usage: bench_rigid_batch [--instances 1024] [--steps 100] [--runs 5] [--schedule dynamic|static]
 //                          [--chunk 8] [--no-host-loop] [--header]
+//                          [--model iiwa|box|humanoid] [--max-contacts 16] [--semi-implicit]
+// --model box / humanoid: the ground-contact case (ArticulationBatch::enable_ground_contacts):
+// free boxes (0.2 x 0.15 x 0.1 m) dropped from 0.05-0.5 m with random tilts, or MuJoCo's
+// humanoid (../shared/data/robots/mujoco_humanoid/humanoid.xml, capsules and spheres, 27 dofs)
+// dropped from its standing pose, raised 0-0.3 m and turned at random; implicit-fast, no PD;
+// the host loop is then ContactStepper (ground only: self collision and joint limits off, as
+// in the kernel). Default --steps for them: 500 (1 s box, 2.5 s humanoid: falling, landing and
+// resting all timed).
 // CSV: threads,exec_space,instances,dof,steps,schedule,chunk,batch_s,artsteps_per_s,
 //      dofsteps_per_s,host_loop_s,host_loop_artsteps_per_s,speedup_vs_host_loop,flops_per_artstep,
-//      gflops,max_diff_vs_host_loop,batch_min_s,artsteps_per_s_best
+//      gflops,max_diff_vs_host_loop,batch_min_s,artsteps_per_s_best,model,max_contacts,
+//      contacts_at_end,dropped_contacts (dropped: since enabling, warm-up and all runs)
+// (flops_per_artstep / gflops: the iiwa estimate below; 0 for the contact models)
 // (batch_s: median of the runs; batch_min_s: fastest run, the one least disturbed by other
 // processes on a shared machine)
 //
@@ -46,6 +56,8 @@
 #include <vector>
 
 #include "rigid/batch.hpp"
+#include "rigid/contacts.hpp"
+#include "rigid/mjcf_loader.hpp"
 #include "rigid/urdf_loader.hpp"
 
 using namespace splatsim;
@@ -71,8 +83,10 @@ struct Init {
 
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
-  int instances = 1024, steps = 100, runs = 5, chunk = 8;
+  int instances = 1024, steps = -1, runs = 5, chunk = 8, max_contacts = 16;
   bool host_loop = true, header = false;
+  std::string model = "iiwa";
+  Integrator integrator = Integrator::ImplicitFast;
   BatchSchedule schedule = BatchSchedule::Dynamic;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -82,6 +96,9 @@ int main(int argc, char** argv) {
     else if (a == "--chunk" && i + 1 < argc) chunk = std::atoi(argv[++i]);
     else if (a == "--schedule" && i + 1 < argc) schedule = std::strcmp(argv[++i], "dynamic") ? BatchSchedule::Static : BatchSchedule::Dynamic;
     else if (a == "--no-host-loop") host_loop = false;
+    else if (a == "--model" && i + 1 < argc) model = argv[++i];
+    else if (a == "--max-contacts" && i + 1 < argc) max_contacts = std::atoi(argv[++i]);
+    else if (a == "--semi-implicit") integrator = Integrator::SemiImplicitEuler;  // batch and host loop
     else if (a == "--header") header = true;
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
@@ -89,13 +106,67 @@ int main(int argc, char** argv) {
     }
   }
   const std::string shared = SPLATSIM_BENCH_SHARED_DIR;
-  const ArticulationModel m = load_urdf(shared + "/data/robots/pybullet_kuka_iiwa/model.urdf").model;
+  const bool contacts = model != "iiwa";
+  if (model != "iiwa" && model != "box" && model != "humanoid") {
+    std::fprintf(stderr, "unknown model %s (iiwa, box, humanoid)\n", model.c_str());
+    return 2;
+  }
+  if (steps < 0) steps = contacts ? 500 : 100;
+  ArticulationModel m;
+  if (model == "iiwa") {
+    m = load_urdf(shared + "/data/robots/pybullet_kuka_iiwa/model.urdf").model;
+  } else if (model == "humanoid") {
+    m = load_mjcf(shared + "/data/robots/mujoco_humanoid/humanoid.xml").model;
+  } else {
+    const V3 half{{0.2, 0.15, 0.1}};
+    m.name = "box";
+    Link L = free_box_link(2.0, half);
+    L.body = 1;
+    m.links = {L};
+    m.link_names = {"box"};
+    m.body_names = {"world", "box"};
+    m.body_link = {-1, 0};
+    m.finalize_addresses();
+    CollisionShape sh;
+    sh.type = ShapeType::Box;
+    sh.link = 0;
+    sh.size = half;
+    m.shapes = {sh};
+    m.timestep = 0.002;
+  }
+  ContactParams cparams;  // the host loop's (contact models): ground only, as the kernel
+  cparams.self_collision = false;
+  cparams.limits = false;
+  BatchContactParams bparams = batch_contact_params(cparams);
+  bparams.max_contacts = max_contacts;
 
   // Different states and PD targets per instance; stiff PD (implicit-fast handles it).
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
   std::vector<Init> init(instances);
+  auto random_quat = [&](double* q) {
+    std::normal_distribution<double> n(0, 1);
+    double s = 0;
+    for (int k = 0; k < 4; ++k) { q[k] = n(rng); s += q[k] * q[k]; }
+    for (int k = 0; k < 4; ++k) q[k] /= std::sqrt(s);
+  };
   for (Init& s : init) {
+    if (contacts) {
+      s.q = m.qpos0;
+      s.v.assign(m.nv, 0.0);
+      s.pd.assign(m.nv, PdController{});
+      if (model == "box") {
+        random_quat(&s.q[3]);
+        s.q[2] = 0.05 + 0.45 * u01(rng) + 0.27;  // lowest corner 0.05-0.5 m up (bound 0.27 m)
+      } else {  // humanoid: standing pose raised 0-0.3 m, turned about z, tilted up to 0.3 rad
+        const double yaw = 3.14159 * u(rng), tilt = 0.3 * u(rng);
+        const double qz[4] = {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)}, qx[4] = {std::cos(tilt / 2), std::sin(tilt / 2), 0, 0};
+        quat_mul(qz, qx, &s.q[3]);
+        s.q[2] += 0.3 * u01(rng);
+        for (int k = 7; k < m.nq; ++k) s.q[k] += 0.1 * u(rng);
+      }
+      continue;
+    }
     s.q = m.qpos0;
     for (double& x : s.q) x = u(rng);
     s.v.resize(m.nv);
@@ -108,7 +179,8 @@ int main(int argc, char** argv) {
     }
   }
 
-  ArticulationBatch<ExecSpace> batch(m, instances, Integrator::ImplicitFast);
+  ArticulationBatch<ExecSpace> batch(m, instances, integrator);
+  if (contacts) batch.enable_ground_contacts(bparams);
   batch.schedule = schedule;
   batch.chunk_size = chunk;
   for (int i = 0; i < instances; ++i) batch.set_pd(i, init[i].pd);
@@ -132,11 +204,36 @@ int main(int argc, char** argv) {
 
   // The host loop: ArticulationIntegrator on each instance in turn, one thread.
   double th = 0, maxdiff = 0;
-  if (host_loop) {
+  if (host_loop && contacts) {
+    std::vector<ContactStepper> cs;
+    std::vector<double> ht;
+    std::vector<std::vector<double>> q(instances), v(instances);
+    for (int r = 0; r < std::max(1, runs / 2); ++r) {
+      cs.clear();
+      cs.reserve(instances);
+      for (int i = 0; i < instances; ++i) {
+        cs.emplace_back(m, cparams);
+        cs.back().integrator = integrator;
+        q[i] = init[i].q;
+        v[i] = init[i].v;
+      }
+      const double t0 = now();
+      for (int i = 0; i < instances; ++i)
+        for (int s = 0; s < steps; ++s) cs[i].step(q[i], v[i]);
+      ht.push_back(now() - t0);
+    }
+    th = median(ht);
+    for (int i = 0; i < instances; ++i) {
+      std::vector<double> bq, bv;
+      batch.get_state(i, bq, bv);
+      for (int k = 0; k < m.nq; ++k) maxdiff = std::max(maxdiff, std::abs(bq[k] - q[i][k]));
+      for (int k = 0; k < m.nv; ++k) maxdiff = std::max(maxdiff, std::abs(bv[k] - v[i][k]));
+    }
+  } else if (host_loop) {
     std::vector<ArticulationIntegrator> integ;
     integ.reserve(instances);
     for (int i = 0; i < instances; ++i) {
-      integ.emplace_back(m, Integrator::ImplicitFast);
+      integ.emplace_back(m, integrator);
       integ.back().pd = init[i].pd;
     }
     std::vector<double> ht;
@@ -158,14 +255,19 @@ int main(int argc, char** argv) {
   }
 
   const double artsteps = double(instances) * steps;
+  const double flops = contacts ? 0.0 : kFlopsPerArtStep;
+  long nc_end = 0;
+  for (int i = 0; contacts && i < instances; ++i) nc_end += batch.ground_contacts(i);
   const int threads = ExecSpace::concurrency();
   if (header)
     std::printf("threads,exec_space,instances,dof,steps,schedule,chunk,batch_s,artsteps_per_s,dofsteps_per_s,"
                 "host_loop_s,host_loop_artsteps_per_s,speedup_vs_host_loop,flops_per_artstep,gflops,"
-                "max_diff_vs_host_loop,batch_min_s,artsteps_per_s_best\n");
-  std::printf("%d,%s,%d,%d,%d,%s,%d,%.6f,%.4e,%.4e,%.6f,%.4e,%.3f,%.0f,%.3f,%.3e,%.6f,%.4e\n", threads, ExecSpace::name(),
-              instances, m.nv, steps, schedule == BatchSchedule::Static ? "static" : "dynamic", chunk, tb,
-              artsteps / tb, artsteps * m.nv / tb, th, host_loop ? artsteps / th : 0.0, host_loop ? th / tb : 0.0,
-              kFlopsPerArtStep, kFlopsPerArtStep * artsteps / tb * 1e-9, maxdiff, tmin, artsteps / tmin);
+                "max_diff_vs_host_loop,batch_min_s,artsteps_per_s_best,model,max_contacts,contacts_at_end,"
+                "dropped_contacts\n");
+  std::printf("%d,%s,%d,%d,%d,%s,%d,%.6f,%.4e,%.4e,%.6f,%.4e,%.3f,%.0f,%.3f,%.3e,%.6f,%.4e,%s,%d,%ld,%ld\n", threads,
+              ExecSpace::name(), instances, m.nv, steps, schedule == BatchSchedule::Static ? "static" : "dynamic", chunk,
+              tb, artsteps / tb, artsteps * m.nv / tb, th, host_loop ? artsteps / th : 0.0, host_loop ? th / tb : 0.0,
+              flops, flops * artsteps / tb * 1e-9, maxdiff, tmin, artsteps / tmin, model.c_str(),
+              contacts ? max_contacts : 0, nc_end, contacts ? batch.ground_contacts_dropped_total() : 0L);
   return 0;
 }

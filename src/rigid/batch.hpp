@@ -32,6 +32,7 @@
 // instance that finds no contact in a step gets exactly rigid::step's result.
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "backends/exec_space.hpp"
@@ -297,6 +298,9 @@ class ArticulationBatch {
   long ground_contacts_dropped(int i);         // contacts over max_contacts, since enabling
   int ground_overflow_steps(int i);            // its steps that dropped some
   long ground_contacts_dropped_total();        // all instances
+  // Instance i's contacts of its last step (link_a = the shape's link, link_b = -1, normal +z,
+  // impulses after the velocity solve); copies that instance's buffers from the device.
+  std::vector<Contact> ground_contact_list(int i);
   DView<double> device_qpos() { return qpos_.device(); }
   DView<double> device_qvel() { return qvel_.device(); }
   DView<double> device_tau() { return tau_.device(); }
@@ -680,6 +684,32 @@ long ArticulationBatch<Space>::ground_contacts_dropped_total() {
   long n = 0;
   for (int i = 0; i < size(); ++i) n += ground_contacts_dropped(i);
   return n;
+}
+
+template <class Space>
+std::vector<Contact> ArticulationBatch<Space>::ground_contact_list(int i) {
+  const BatchInstance& I = checked(i);
+  std::vector<Contact> out;
+  const int nc = ground_contacts(i);
+  if (nc == 0) return out;
+  const int C = gp_.max_contacts;
+  const std::pair<std::size_t, std::size_t> dr(I.cw_off, I.cw_off + ground_work_doubles(I.nv, C));
+  const std::pair<std::size_t, std::size_t> ir(I.ci_off, I.ci_off + ground_work_ints(I.nv, C));
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), Kokkos::subview(cwork_, dr));
+  auto hi = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), Kokkos::subview(cint_, ir));
+  const GroundWork g = carve_ground_work(hw.data(), hi.data(), nullptr, I.nv, C);
+  for (int k = 0; k < nc; ++k) {
+    Contact c;
+    c.link_a = g.link[k];
+    c.link_b = -1;
+    c.point = V3{{g.pt[3 * k], g.pt[3 * k + 1], g.pt[3 * k + 2]}};
+    c.normal = V3{{0, 0, 1}};
+    c.depth = g.depth[k];
+    c.friction = g.mu[k];
+    for (int e = 0; e < 3; ++e) c.impulse[e] = g.prev_imp[3 * k + e];
+    out.push_back(c);
+  }
+  return out;
 }
 
 extern template class ArticulationBatch<ExecSpace>;
