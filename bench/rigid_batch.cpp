@@ -24,7 +24,7 @@
 // processes on a shared machine)
 //
 // Roofline note (iiwa, n = 7 links, nv = 7, implicit-fast, sparse LTDL), counted from the
-// code in dynamics.hpp / integrator.hpp / ldlt.hpp (adds + multiplies, sqrt/sin/cos as 1):
+// code in kernels/rigid/dynamics.hpp / step.hpp / ldlt.hpp (adds + multiplies, sqrt/sin/cos as 1):
 //   forward kinematics  ~ 7 x 215  (quat_to_mat x2, 3x3 products, axis-angle)      ~ 1.5 k
 //   RNEA                ~ 7 x 330  (2 motion transforms, inertia products, cross)   ~ 2.3 k
 //   CRBA                ~ 7 x 270 (6x6 inertias) + 6 x 6 x 160 (composites) +

@@ -2,7 +2,7 @@
 // Several articulations in one model (a forest rooted at the world), so that one contact solve
 // sees every robot and free body of a scene: a robot arm can push a box only if both are in
 // the same constraint system. The mass matrix stays block diagonal and the sparse LTDL
-// factorisation (ldlt.hpp) costs nothing for the coupling that is not there.
+// factorisation (kernels/rigid/ldlt.hpp) costs nothing for the coupling that is not there.
 #include <string>
 
 #include "rigid/model.hpp"

@@ -21,7 +21,7 @@
 // into a NumericalError (check_batch_result does). set_state() on an instance clears it.
 // Host state and inputs live in host mirrors; each array is copied to / from the device only
 // when the other side changed it (deep_copy on demand).
-// Ground contacts (opt-in, enable_ground_contacts; rigid/batch_contacts.hpp has the kernel
+// Ground contacts (opt-in, enable_ground_contacts; kernels/rigid/ground_contacts.hpp has the kernel
 // side): the plane z = 0 against each model's sphere, capsule, box and cylinder shapes
 // (ArticulationModel::shapes), PGS in generalised coordinates as ContactStepper does, with at
 // most max_contacts contacts per instance and step (the deepest kept, the others counted).
@@ -36,7 +36,8 @@
 #include <vector>
 
 #include "backends/exec_space.hpp"
-#include "rigid/batch_contacts.hpp"
+#include "kernels/rigid/ground_contacts.hpp"
+#include "rigid/contacts.hpp"
 #include "rigid/integrator.hpp"
 
 namespace splatsim::rigid {

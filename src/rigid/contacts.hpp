@@ -34,6 +34,7 @@
 #include <array>
 #include <vector>
 
+#include "kernels/rigid/position_correction.hpp"
 #include "rigid/contact_geometry.hpp"
 #include "rigid/contact_limits.hpp"
 #include "rigid/contact_sdf.hpp"
@@ -41,8 +42,6 @@
 #include "rigid/integrator.hpp"
 
 namespace splatsim::rigid {
-
-enum class PositionCorrection : int { None = 0, Baumgarte = 1, SplitImpulse = 2 };
 
 struct ContactParams {
   int iterations = 50;        // PGS sweeps (upper bound)

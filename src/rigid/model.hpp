@@ -10,52 +10,17 @@
 //    of the body origin in the world frame (3) + angular velocity in the body frame (3);
 //  - link frame = body frame after its joint; pose in parent = (pos, quat) applied before the
 //    joint; joint anchor `jpos` and `axis` are in the link frame.
-// Link is trivially copyable (names live beside it) so it can be mirrored into a Kokkos View.
+// Link and CollisionShape (kernels/rigid/link.hpp) are trivially copyable, so they can be
+// mirrored into Kokkos Views; names and meshes live here beside them.
 // Collision shapes (rigid/contacts.hpp collides them) are posed in their link's frame; link -1
 // = fixed in the world (pose in the world frame).
 #include <array>
 #include <string>
 #include <vector>
 
-#include "kernels/math/small_matrix.hpp"
+#include "kernels/rigid/link.hpp"
 
 namespace splatsim::rigid {
-
-using V3 = Vec3<double>;
-using M3 = Mat3<double>;
-
-enum class JointType : int { Fixed = 0, Hinge = 1, Slide = 2, Ball = 3, Free = 4 };
-
-constexpr int kMaxDofPerLink = 6;
-
-KOKKOS_INLINE_FUNCTION constexpr int joint_nq(JointType t) {
-  return t == JointType::Free ? 7 : t == JointType::Ball ? 4 : t == JointType::Fixed ? 0 : 1;
-}
-KOKKOS_INLINE_FUNCTION constexpr int joint_nv(JointType t) {
-  return t == JointType::Free ? 6 : t == JointType::Ball ? 3 : t == JointType::Fixed ? 0 : 1;
-}
-
-struct Link {
-  int parent = -1;  // link index, -1 = world
-  int body = 0;     // index into ArticulationModel::body_names (0 = world)
-  JointType type = JointType::Fixed;
-  // Pose of this link's (pre-joint) frame in the parent link frame.
-  V3 pos{{0, 0, 0}};
-  double quat[4] = {1, 0, 0, 0};  // w x y z
-  // Joint, in the link frame.
-  V3 jpos{{0, 0, 0}};
-  V3 axis{{0, 0, 1}};  // unit (hinge/slide)
-  double ref = 0;      // hinge/slide reference position (MuJoCo qpos0)
-  double armature = 0, damping = 0, stiffness = 0;
-  bool limited = false;
-  double range[2] = {0, 0};  // radians / metres (ball: range[1] = max angle)
-  // Inertia: mass, centre of mass and inertia about the centre of mass, in the link frame.
-  double mass = 0;
-  V3 com{{0, 0, 0}};
-  M3 inertia{};
-  // Addresses in qpos / qvel.
-  int qadr = 0, dadr = 0, nq = 0, nv = 0;
-};
 
 struct Site {
   std::string name;
@@ -64,24 +29,6 @@ struct Site {
   double quat[4] = {1, 0, 0, 0};
 };
 
-enum class ShapeType : int { Sphere = 0, Box = 1, Capsule = 2, Cylinder = 3, Mesh = 4 };
-
-struct CollisionShape {
-  ShapeType type = ShapeType::Box;
-  int link = 0;                   // link index in the model (-1: fixed in the world)
-  V3 pos{{0, 0, 0}};              // pose in the link frame
-  double quat[4] = {1, 0, 0, 0};  // w x y z
-  // box: half extents; sphere: size[0] = radius; capsule/cylinder: size[0] = radius,
-  // size[1] = half length along the shape's local z
-  V3 size{{0.1, 0.1, 0.1}};
-  double friction = -1;  // < 0: ContactParams::friction
-  // MuJoCo's collision bitmasks: a pair collides if (a.contype & b.conaffinity) || (b.contype & a.conaffinity)
-  unsigned contype = 1, conaffinity = 1;
-  int mesh = -1;  // Mesh: index into ArticulationModel::meshes
-  // Which articulation of a combined model (rigid/assemble.hpp) the shape came from: a robot's
-  // base merged into the world keeps its robot's group (ContactParams::filter_base).
-  int group = 0;
-};
 
 // A triangle mesh collision shape, in the shape frame (file coordinates times `scale`).
 // The signed distance field is baked on first use (ContactStepper, bake_shape_meshes in

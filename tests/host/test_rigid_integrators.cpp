@@ -15,7 +15,7 @@
 
 #include "rigid/dynamics.hpp"
 #include "rigid/integrator.hpp"
-#include "rigid/ldlt.hpp"
+#include "kernels/rigid/ldlt.hpp"
 #include "rigid/mjcf_loader.hpp"
 
 using namespace splatsim::rigid;

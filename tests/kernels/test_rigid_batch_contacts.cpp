@@ -1,4 +1,4 @@
-// Ground contacts in the ArticulationBatch kernel (rigid/batch_contacts.hpp):
+// Ground contacts in the ArticulationBatch kernel (kernels/rigid/ground_contacts.hpp):
 //  - 32 free boxes, spheres and capsules dropped from different heights and tilts come to rest
 //    on the floor (height = the half extent / radius on which they rest within 1 mm, speeds
 //    below 1 mm/s) and never sink deeper than 2 mm on the way;

@@ -1,5 +1,5 @@
 #pragma once
-// Ground-plane contacts (plane z = 0) inside the ArticulationBatch kernel (rigid/batch.hpp):
+// Ground-plane contacts (plane z = 0) inside the ArticulationBatch kernel (src/rigid/batch.hpp):
 // one thread per articulation, raw per-instance buffers, no allocation, KOKKOS_INLINE_FUNCTION
 // only (kmath, no std:: math or containers, no exceptions or virtual calls), so it runs on the
 // host backends and on GPUs.
@@ -35,8 +35,9 @@
 // v + dt (M~^-1 f), the kernel v + M~^-1 (dt f), as rigid::step does), ~1e-16 relative.
 // At most `max_contacts` contacts per instance and step: beyond it the deepest are kept (a new
 // contact replaces the shallowest kept one if deeper) and the dropped ones are counted.
-#include "rigid/contacts.hpp"
-#include "rigid/integrator.hpp"
+#include "kernels/rigid/link.hpp"
+#include "kernels/rigid/position_correction.hpp"
+#include "kernels/rigid/step.hpp"
 
 namespace splatsim::rigid {
 

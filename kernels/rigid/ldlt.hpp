@@ -10,7 +10,7 @@
 //    is the dof parent array from dof_parents(): parent[k] < k, -1 at a root. Only the
 //    entries A(k, i) with i an ancestor of k (and the diagonal) are read and overwritten.
 // Both return false (and leave A partly overwritten) on a pivot <= 0 (not positive definite).
-#include "rigid/model.hpp"
+#include "backends/kokkos_compat.hpp"
 
 namespace splatsim::rigid {
 
