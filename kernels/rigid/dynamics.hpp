@@ -7,7 +7,7 @@
 //  - crba: joint-space inertia M(q) (row-major nv x nv, armature on the diagonal).
 // The inner routines take raw arrays and plain structs (no std:: containers, no allocation)
 // and are KOKKOS_INLINE_FUNCTION so that one articulation can run per thread/team later;
-// host wrappers with std::vector are in src/rigid/dynamics.hpp.
+// host wrappers over containers are in src/rigid/dynamics.hpp.
 #include "kernels/rigid/link.hpp"
 
 namespace splatsim::rigid {

@@ -1,7 +1,7 @@
 #pragma once
 // Ground-plane contacts (plane z = 0) inside the ArticulationBatch kernel (src/rigid/batch.hpp):
 // one thread per articulation, raw per-instance buffers, no allocation, KOKKOS_INLINE_FUNCTION
-// only (kmath, no std:: math or containers, no exceptions or virtual calls), so it runs on the
+// only (kmath math, raw arrays, no exceptions or virtual calls), so it runs on the
 // host backends and on GPUs.
 //
 // Formulation: ContactStepper's (rigid/contacts.hpp/.cpp), restricted to shapes against the
@@ -36,6 +36,7 @@
 // At most `max_contacts` contacts per instance and step: beyond it the deepest are kept (a new
 // contact replaces the shallowest kept one if deeper) and the dropped ones are counted.
 #include "kernels/rigid/link.hpp"
+#include "kernels/rigid/pgs_contact.hpp"
 #include "kernels/rigid/position_correction.hpp"
 #include "kernels/rigid/step.hpp"
 
@@ -353,52 +354,11 @@ KOKKOS_INLINE_FUNCTION int ground_pgs(const GroundSolverParams& p, const GroundW
   for (; it < p.iterations; ++it) {
     double change = 0, vchange = 0;
     for (int k = 0; k < nc; ++k) {
-      const int r = 3 * k, nn = g.nn[k];
-      const int* idx = g.idx + nv * k;
-      const double* y0 = g.Y + 3 * nv * k;
-      const double *y1 = y0 + nn, *y2 = y1 + nn;
-      const double* d0 = g.Yd + 3 * nv * k;
-      const double *d1 = d0 + nn, *d2 = d1 + nn;
-      const double* W = g.W + r;
-      if (W[0] <= 0) continue;
-      double vn = friction ? g.c[r] : 0.0, v1 = g.c[r + 1], v2 = g.c[r + 2];
-      const double bn = friction ? g.bvel[k] : g.bpos[r];
-      if (friction)
-        for (int q = 0; q < nn; ++q) {
-          const double uq = u[idx[q]];
-          vn += d0[q] * uq;
-          v1 += d1[q] * uq;
-          v2 += d2[q] * uq;
-        }
-      else
-        for (int q = 0; q < nn; ++q) vn += d0[q] * u[idx[q]];
-      const double ln = kmath::max(0.0, lam[r] + (bn - vn) / W[0]), dl = ln - lam[r];
-      lam[r] = ln;
-      change = kmath::max(change, kmath::abs(dl));
-      vchange = kmath::max(vchange, kmath::abs(dl) * W[0]);
-      double dt1 = 0, dt2 = 0;
-      if (friction) {
-        v1 += g.G[2 * k] * dl;
-        v2 += g.G[2 * k + 1] * dl;
-        double t1 = lam[r + 1] + (W[1] > 0 ? (0.0 - v1) / W[1] : 0.0);
-        double t2 = lam[r + 2] + (W[2] > 0 ? (0.0 - v2) / W[2] : 0.0);
-        const double lim = g.mu[k] * ln, tn = kmath::sqrt(t1 * t1 + t2 * t2);
-        if (tn > lim) {
-          const double sc = tn > 0 ? lim / tn : 0.0;
-          t1 *= sc;
-          t2 *= sc;
-        }
-        dt1 = t1 - lam[r + 1];
-        dt2 = t2 - lam[r + 2];
-        lam[r + 1] = t1;
-        lam[r + 2] = t2;
-        change = kmath::max(change, kmath::max(kmath::abs(dt1), kmath::abs(dt2)));
-        vchange = kmath::max(vchange, kmath::max(kmath::abs(dt1) * W[1], kmath::abs(dt2) * W[2]));
-      }
-      if (dt1 != 0 || dt2 != 0)
-        for (int q = 0; q < nn; ++q) u[idx[q]] += y0[q] * dl + y1[q] * dt1 + y2[q] * dt2;
-      else if (dl != 0)
-        for (int q = 0; q < nn; ++q) u[idx[q]] += y0[q] * dl;
+      const int r = 3 * k;
+      const double zero[3] = {0, 0, 0};
+      const double b[3] = {friction ? g.bvel[k] : g.bpos[r], 0.0, 0.0};  // tangent targets are 0
+      pgs_contact_update(g.nn[k], g.idx + nv * k, g.Y + 3 * nv * k, g.Yd + 3 * nv * k, g.W + r, g.G + 2 * k,
+                         friction ? g.c + r : zero, b, g.mu[k], friction, lam + r, u, change, vchange);
     }
     if (change < p.tolerance || vchange < p.velocity_tolerance) { ++it; break; }
   }

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/errors.hpp"
+#include "kernels/rigid/pgs_contact.hpp"
 
 namespace splatsim::rigid {
 
@@ -421,50 +422,10 @@ int ContactStepper::pgs(const std::vector<double>& c, const std::vector<double>&
   for (; it < params.iterations; ++it) {
     double change = 0, vchange = 0;
     for (int k = 0; k < nc; ++k) {
-      // The contact's three rows share their dofs: one fused pass for the row velocities, one
-      // for the update of u.
+      // The contact's three rows share their dofs: one fused pass (kernels/rigid/pgs_contact.hpp).
       const int r = 3 * k, q0 = rbeg_[r], nn = rbeg_[r + 1] - q0;
-      const int* idx = &rnz_[q0];
-      const double *y0 = &Y_[q0], *y1 = y0 + nn, *y2 = y1 + nn;
-      const double *d0 = &Yd_[q0], *d1 = d0 + nn, *d2 = d1 + nn;
-      if (W_[r] <= 0) continue;
-      double vn = c[r], v1 = c[r + 1], v2 = c[r + 2];
-      if (friction)
-        for (int q = 0; q < nn; ++q) {
-          const double uq = u[idx[q]];
-          vn += d0[q] * uq;
-          v1 += d1[q] * uq;
-          v2 += d2[q] * uq;
-        }
-      else
-        for (int q = 0; q < nn; ++q) vn += d0[q] * u[idx[q]];
-      const double ln = std::max(0.0, lam[r] + (b[r] - vn) / W_[r]), dl = ln - lam[r];
-      lam[r] = ln;
-      change = std::max(change, std::abs(dl));
-      vchange = std::max(vchange, std::abs(dl) * W_[r]);
-      double dt1 = 0, dt2 = 0;
-      if (friction) {
-        v1 += G_[2 * k] * dl;  // the tangent velocities after the normal update
-        v2 += G_[2 * k + 1] * dl;
-        double t1 = lam[r + 1] + (W_[r + 1] > 0 ? (b[r + 1] - v1) / W_[r + 1] : 0.0);
-        double t2 = lam[r + 2] + (W_[r + 2] > 0 ? (b[r + 2] - v2) / W_[r + 2] : 0.0);
-        const double lim = contacts_[k].friction * ln, tn = std::sqrt(t1 * t1 + t2 * t2);
-        if (tn > lim) {
-          const double sc = tn > 0 ? lim / tn : 0.0;
-          t1 *= sc;
-          t2 *= sc;
-        }
-        dt1 = t1 - lam[r + 1];
-        dt2 = t2 - lam[r + 2];
-        lam[r + 1] = t1;
-        lam[r + 2] = t2;
-        change = std::max(change, std::max(std::abs(dt1), std::abs(dt2)));
-        vchange = std::max(vchange, std::max(std::abs(dt1) * W_[r + 1], std::abs(dt2) * W_[r + 2]));
-      }
-      if (dt1 != 0 || dt2 != 0)
-        for (int q = 0; q < nn; ++q) u[idx[q]] += y0[q] * dl + y1[q] * dt1 + y2[q] * dt2;
-      else if (dl != 0)
-        for (int q = 0; q < nn; ++q) u[idx[q]] += y0[q] * dl;
+      pgs_contact_update(nn, &rnz_[q0], &Y_[q0], &Yd_[q0], &W_[r], &G_[2 * k], &c[r], &b[r], contacts_[k].friction,
+                         friction, &lam[r], u, change, vchange);
     }
     for (int l = 0; l < nl; ++l) {
       const int r = 3 * nc + l;
