@@ -1,7 +1,7 @@
 #pragma once
 // Ground-plane contacts (plane z = 0) inside the ArticulationBatch kernel (src/rigid/batch.hpp):
 // one thread per articulation, raw per-instance buffers, no allocation, KOKKOS_INLINE_FUNCTION
-// only (kmath math, raw arrays, no exceptions or virtual calls), so it runs on the
+// only (kmath, raw arrays, plain structs), so it runs on the
 // host backends and on GPUs.
 //
 // Formulation: ContactStepper's (rigid/contacts.hpp/.cpp), restricted to shapes against the
