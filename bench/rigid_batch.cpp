@@ -204,6 +204,17 @@ int main(int argc, char** argv) {
 
   // The host loop: ArticulationIntegrator on each instance in turn, one thread.
   double th = 0, maxdiff = 0;
+  // Largest difference of the batch's states from the host loop's.
+  const auto diff_from = [&](const std::vector<std::vector<double>>& q, const std::vector<std::vector<double>>& v) {
+    double d = 0;
+    for (int i = 0; i < instances; ++i) {
+      std::vector<double> bq, bv;
+      batch.get_state(i, bq, bv);
+      for (int k = 0; k < m.nq; ++k) d = std::max(d, std::abs(bq[k] - q[i][k]));
+      for (int k = 0; k < m.nv; ++k) d = std::max(d, std::abs(bv[k] - v[i][k]));
+    }
+    return d;
+  };
   if (host_loop && contacts) {
     std::vector<ContactStepper> cs;
     std::vector<double> ht;
@@ -223,12 +234,7 @@ int main(int argc, char** argv) {
       ht.push_back(now() - t0);
     }
     th = median(ht);
-    for (int i = 0; i < instances; ++i) {
-      std::vector<double> bq, bv;
-      batch.get_state(i, bq, bv);
-      for (int k = 0; k < m.nq; ++k) maxdiff = std::max(maxdiff, std::abs(bq[k] - q[i][k]));
-      for (int k = 0; k < m.nv; ++k) maxdiff = std::max(maxdiff, std::abs(bv[k] - v[i][k]));
-    }
+    maxdiff = diff_from(q, v);
   } else if (host_loop) {
     std::vector<ArticulationIntegrator> integ;
     integ.reserve(instances);
@@ -246,12 +252,7 @@ int main(int argc, char** argv) {
       ht.push_back(now() - t0);
     }
     th = median(ht);
-    for (int i = 0; i < instances; ++i) {
-      std::vector<double> bq, bv;
-      batch.get_state(i, bq, bv);
-      for (int k = 0; k < m.nq; ++k) maxdiff = std::max(maxdiff, std::abs(bq[k] - q[i][k]));
-      for (int k = 0; k < m.nv; ++k) maxdiff = std::max(maxdiff, std::abs(bv[k] - v[i][k]));
-    }
+    maxdiff = diff_from(q, v);
   }
 
   const double artsteps = double(instances) * steps;

@@ -373,25 +373,9 @@ KOKKOS_INLINE_FUNCTION bool ground_contact_step(const StepConfig& c, const Batch
                                                 const StepWork& w, const GroundWork& g) {
   const double h = c.dt;
   const int nv = c.nv;
-  // 1. free velocity, integrator.hpp's arithmetic.
-  generalized_force(c, qpos, qvel, w, w.f);
+  // 1. free velocity, rigid::step's arithmetic.
   for (int i = 0; i < nv; ++i) g.vpre[i] = qvel[i];
-  if (c.integrator == Integrator::ImplicitFast) {
-    for (int i = 0; i < c.n; ++i) {
-      const Link& L = c.links[i];
-      if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
-      const double K = L.stiffness + (c.pd ? c.pd[L.dadr].kp : 0.0);
-      w.f[L.dadr] -= h * K * qvel[L.dadr];
-    }
-    if (!factor_mass(c, w, h, h * h, false)) return false;
-    for (int i = 0; i < nv; ++i) w.f[i] *= h;
-    solve_mass(c, w, w.f);
-    for (int i = 0; i < nv; ++i) qvel[i] += w.f[i];
-  } else {
-    if (!factor_mass(c, w, c.euler_implicit_damping ? h : 0.0, 0, true)) return false;
-    solve_mass(c, w, w.f);
-    for (int i = 0; i < nv; ++i) qvel[i] += h * w.f[i];
-  }
+  if (!free_velocity_update(c, qpos, qvel, w)) return false;
   // 2. contacts at q.
   int dropped = 0;
   const int nc = find_ground_contacts(c, shapes, nshapes, p, w, g, dropped);

@@ -198,6 +198,34 @@ KOKKOS_INLINE_FUNCTION bool forward_dynamics(const StepConfig& c, const double* 
   return true;
 }
 
+// The velocity update of semi-implicit Euler or implicit-fast (qvel += dt M^-1 f, or the
+// implicit-fast solve below), leaving M (M~) factorised in w.M for contact rows; false if it is
+// not positive definite. qpos is not advanced.
+KOKKOS_INLINE_FUNCTION bool free_velocity_update(const StepConfig& c, const double* qpos, double* qvel, const StepWork& w) {
+  const double h = c.dt;
+  const int nv = c.nv;
+  generalized_force(c, qpos, qvel, w, w.f);
+  if (c.integrator == Integrator::ImplicitFast) {
+    // Baraff-Witkin right-hand side h (f - h K v): the spring force at the end-of-step
+    // position q + h v', linearised (the exact backward Euler of the linear PD/spring part).
+    for (int i = 0; i < c.n; ++i) {
+      const Link& L = c.links[i];
+      if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
+      const double K = L.stiffness + (c.pd ? c.pd[L.dadr].kp : 0.0);
+      w.f[L.dadr] -= h * K * qvel[L.dadr];
+    }
+    if (!factor_mass(c, w, h, h * h, false)) return false;
+    for (int i = 0; i < nv; ++i) w.f[i] *= h;
+    solve_mass(c, w, w.f);
+    for (int i = 0; i < nv; ++i) qvel[i] += w.f[i];
+    return true;
+  }
+  if (!factor_mass(c, w, c.euler_implicit_damping ? h : 0.0, 0, true)) return false;
+  solve_mass(c, w, w.f);
+  for (int i = 0; i < nv; ++i) qvel[i] += h * w.f[i];
+  return true;
+}
+
 // ---------------------------------------------------------------- one step
 // Advances qpos/qvel by c.dt; false if M (or M~) was not positive definite (state untouched
 // for the Euler variants and implicit-fast).
@@ -212,27 +240,12 @@ KOKKOS_INLINE_FUNCTION bool step(const StepConfig& c, double* qpos, double* qvel
       return true;
     }
     case Integrator::SemiImplicitEuler: {
-      generalized_force(c, qpos, qvel, w, w.f);
-      if (!factor_mass(c, w, c.euler_implicit_damping ? h : 0.0, 0, true)) return false;
-      solve_mass(c, w, w.f);
-      for (int i = 0; i < nv; ++i) qvel[i] += h * w.f[i];
+      if (!free_velocity_update(c, qpos, qvel, w)) return false;
       integrate_qpos(c.links, c.n, qpos, qvel, h);
       return true;
     }
     case Integrator::ImplicitFast: {
-      generalized_force(c, qpos, qvel, w, w.f);
-      // Baraff-Witkin right-hand side h (f - h K v): the spring force at the end-of-step
-      // position q + h v', linearised (the exact backward Euler of the linear PD/spring part).
-      for (int i = 0; i < c.n; ++i) {
-        const Link& L = c.links[i];
-        if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
-        const double K = L.stiffness + (c.pd ? c.pd[L.dadr].kp : 0.0);
-        w.f[L.dadr] -= h * K * qvel[L.dadr];
-      }
-      if (!factor_mass(c, w, h, h * h, false)) return false;
-      for (int i = 0; i < nv; ++i) w.f[i] *= h;
-      solve_mass(c, w, w.f);
-      for (int i = 0; i < nv; ++i) qvel[i] += w.f[i];
+      if (!free_velocity_update(c, qpos, qvel, w)) return false;
       integrate_qpos(c.links, c.n, qpos, qvel, h);
       return true;
     }

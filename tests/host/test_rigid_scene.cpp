@@ -444,7 +444,7 @@ TEST(RigidScene, ArmSweepKnocksTheStackOver) {
   const std::vector<double> top0 = crate_q("crate_top");
   ASSERT_EQ(top0.size(), 7u);
   run.world->advance_to(2.0);
-  const std::vector<double> top = crate_q("crate_top"), low = crate_q("crate_low");
+  const std::vector<double> top = crate_q("crate_top");
   const int j1 = r.link_index("arm", "lbr_iiwa_joint_1");
   EXPECT_NEAR(r.qpos()[r.model().links[j1].qadr], 1.0, 0.02);  // the arm finished its sweep
   EXPECT_GT(std::hypot(top[0] - top0[0], top[1] - top0[1]), 0.1);  // the top crate was knocked away
@@ -453,7 +453,6 @@ TEST(RigidScene, ArmSweepKnocksTheStackOver) {
     const std::vector<double> q = crate_q(c);
     EXPECT_GT(q[2], 0.05 * 0.99) << c << " sank into the ground";  // centre >= half the edge (lying on a face)
   }
-  (void)low;
 }
 
 TEST(RigidScene, MjcfActuatorsDriveTheRobot) {

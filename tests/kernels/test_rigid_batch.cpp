@@ -16,7 +16,7 @@
 #include "rigid/batch.hpp"
 #include "rigid/mjcf_loader.hpp"
 #include "rigid/urdf_loader.hpp"
-#include "support/test_space.hpp"
+#include "support/rigid_batch_support.hpp"
 
 using namespace splatsim;
 using namespace splatsim::rigid;
@@ -25,18 +25,10 @@ using Batch = ArticulationBatch<TestExecSpace>;
 
 namespace {
 
-const std::string kRobots = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/";
+using test::iiwa;
+using test::kRobots;
+constexpr double kTol = test::kBatchTol;
 
-// Host backends run the very same instructions as ArticulationIntegrator: results are
-// identical. A GPU may contract multiply-adds differently, so there 1e-10 after 500 steps.
-constexpr bool kHostSpace =
-    Kokkos::SpaceAccessibility<Kokkos::HostSpace, TestExecSpace::memory_space>::accessible;
-constexpr double kTol = kHostSpace ? 0.0 : 1e-10;
-
-const ArticulationModel& iiwa() {
-  static const ArticulationModel m = load_urdf(kRobots + "pybullet_kuka_iiwa/model.urdf").model;
-  return m;
-}
 const ArticulationModel& acrobot_urdf() {
   static const ArticulationModel m = load_urdf(kRobots + "drake_acrobot_urdf/Acrobot.urdf").model;
   return m;

@@ -23,7 +23,7 @@
 #include "rigid/batch.hpp"
 #include "rigid/contacts.hpp"
 #include "rigid/urdf_loader.hpp"
-#include "support/test_space.hpp"
+#include "support/rigid_batch_support.hpp"
 
 using namespace splatsim;
 using namespace splatsim::rigid;
@@ -32,15 +32,9 @@ using Batch = ArticulationBatch<TestExecSpace>;
 
 namespace {
 
-const std::string kRobots = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/";
-constexpr bool kHostSpace =
-    Kokkos::SpaceAccessibility<Kokkos::HostSpace, TestExecSpace::memory_space>::accessible;
-constexpr double kBitTol = kHostSpace ? 0.0 : 1e-10;  // GPUs may contract multiply-adds
-
-const ArticulationModel& iiwa() {
-  static const ArticulationModel m = load_urdf(kRobots + "pybullet_kuka_iiwa/model.urdf").model;
-  return m;
-}
+using test::iiwa;
+using test::kRobots;
+constexpr double kBitTol = test::kBatchTol;  // GPUs may contract multiply-adds
 
 // One free body with one shape, origin at its centre of mass.
 ArticulationModel free_body(ShapeType type, const V3& size, double mass, const char* name) {
@@ -250,7 +244,7 @@ TEST(RigidBatchContacts, AgreesWithContactStepper) {
         }
         EXPECT_GT(contact_steps, 300);  // lands after ~0.2 s and stays
         EXPECT_LT(diff, 1e-9);
-        if (kHostSpace && integ == Integrator::SemiImplicitEuler) EXPECT_EQ(diff, 0.0);  // same operations
+        if (test::kBatchOnHost && integ == Integrator::SemiImplicitEuler) EXPECT_EQ(diff, 0.0);  // same operations
         std::printf("[ agree ] %-8s %-18s %-13s max |diff| %.3e over 500 steps (%d with contacts, <= %d sweeps)\n",
                     bd.name, integ == Integrator::ImplicitFast ? "ImplicitFast" : "SemiImplicitEuler",
                     corr == PositionCorrection::Baumgarte ? "Baumgarte" : "SplitImpulse", diff, contact_steps, iters);
@@ -403,7 +397,7 @@ TEST(RigidBatchContacts, IiwaTipSphereAgreesWithContactStepper) {
     EXPECT_GT(contact_steps, 100);
     EXPECT_GT(deepest, -2e-3);
     EXPECT_LT(diff, 1e-9);
-    if (kHostSpace && integ == Integrator::SemiImplicitEuler) EXPECT_EQ(diff, 0.0);
+    if (test::kBatchOnHost && integ == Integrator::SemiImplicitEuler) EXPECT_EQ(diff, 0.0);
     std::printf("[ iiwa tip ] %s: max |diff| %.3e over 250 steps (%d with contact), deepest %.3e m\n",
                 integ == Integrator::ImplicitFast ? "ImplicitFast" : "SemiImplicitEuler", diff, contact_steps, -deepest);
   }
