@@ -7,47 +7,64 @@
 
 namespace splatsim {
 
-namespace {
-// SPEC section 6: the coupling mechanism for each unordered pair of solver kinds.
-std::string coupling_mechanism(const std::string& a, const std::string& b) {
-  auto is = [&](const char* x, const char* y) { return (a == x && b == y) || (a == y && b == x); };
-  if (is("rigid", "mpm") || is("rigid", "sph")) return "sdf_impulse";
-  if (is("rigid", "xpbd")) return "position_projection";
-  if (is("mpm", "sph") || is("mpm", "xpbd")) return "grid_momentum_exchange";
-  return "";
-}
-}  // namespace
-
 const SolverPlan* Plan::find(const std::string& solver) const {
   for (const SolverPlan& s : solvers)
     if (s.solver == solver) return &s;
   return nullptr;
 }
 
-Plan make_plan(const Scene& scene, const SolverRegistry& registry) {
+namespace {
+std::string object_list(const Scene& scene, const std::vector<int>& objects) {
+  std::string out;
+  for (size_t k = 0; k < objects.size(); ++k) {
+    if (k) out += ", ";
+    out += "'" + scene.objects[size_t(objects[k])].name + "'";
+  }
+  return out;
+}
+}  // namespace
+
+Plan make_plan(const Scene& scene, const SolverRegistry& registry, const CouplerRegistry& couplers) {
   Plan plan;
+  const std::vector<std::string> known = registry.names();
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const ObjectSpec& o = scene.objects[i];
     if (!registry.find(o.solver)) {
-      std::string known;
-      for (const std::string& n : registry.names()) known += (known.empty() ? "" : ", ") + n;
+      std::string list;
+      for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
       throw SceneError(o.solver_loc, "object[" + std::to_string(i) + "].solver",
-                       "unknown solver '" + o.solver + "' (this build has: " + known + ")");
+                       "unknown solver '" + o.solver + "' (this build has: " + list + ")");
     }
-    auto it = std::find_if(plan.solvers.begin(), plan.solvers.end(),
-                           [&](const SolverPlan& s) { return s.solver == o.solver; });
-    if (it == plan.solvers.end()) {
-      plan.solvers.push_back(SolverPlan{o.solver, {}, {}});
-      it = plan.solvers.end() - 1;
-    }
-    it->objects.push_back(static_cast<int>(i));
   }
-  for (SolverPlan& s : plan.solvers) s.effects = registry.find(s.solver)->effects(scene, s.objects);
+  // Registry order for solvers, name order for objects: never the file's order.
+  for (const std::string& name : known) {
+    SolverPlan sp{name, {}, {}};
+    for (size_t i = 0; i < scene.objects.size(); ++i)
+      if (scene.objects[i].solver == name) sp.objects.push_back(static_cast<int>(i));
+    if (sp.objects.empty()) continue;
+    std::sort(sp.objects.begin(), sp.objects.end(),
+              [&](int a, int b) { return scene.objects[size_t(a)].name < scene.objects[size_t(b)].name; });
+    sp.effects = registry.find(name)->effects(scene, sp.objects);
+    plan.solvers.push_back(std::move(sp));
+  }
   for (size_t i = 0; i < plan.solvers.size(); ++i)
     for (size_t j = i + 1; j < plan.solvers.size(); ++j) {
-      const std::string m = coupling_mechanism(plan.solvers[i].solver, plan.solvers[j].solver);
-      if (!m.empty()) plan.couplers.push_back({plan.solvers[i].solver, plan.solvers[j].solver, m});
+      const SolverPlan& a = plan.solvers[i];
+      const SolverPlan& b = plan.solvers[j];
+      if (const CouplerInfo* c = couplers.find(a.solver, b.solver)) {
+        plan.couplers.push_back({c->first, c->second, c->mechanism, c->slot, c->order, c});
+        continue;
+      }
+      UncoupledPair u{a.solver, b.solver, a.objects, b.objects, ""};
+      u.warning = "objects " + object_list(scene, a.objects) + " (" + a.solver + ") and " +
+                  object_list(scene, b.objects) + " (" + b.solver + ") share the scene, but this build has no " +
+                  a.solver + " <-> " + b.solver + " coupler: they will not interact";
+      plan.warnings.push_back(u.warning);
+      plan.uncoupled.push_back(std::move(u));
     }
+  std::stable_sort(plan.couplers.begin(), plan.couplers.end(), [](const CouplerPlan& x, const CouplerPlan& y) {
+    return std::make_pair(int(x.slot), x.order) < std::make_pair(int(y.slot), y.order);
+  });
   return plan;
 }
 
@@ -74,7 +91,9 @@ std::string plan_text(const Scene& scene, const Plan& plan, const Assets* assets
   os << "couplers (" << plan.couplers.size() << "):";
   if (plan.couplers.empty()) os << " none";
   os << "\n";
-  for (const CouplerPlan& c : plan.couplers) os << "  " << c.first << " <-> " << c.second << ": " << c.mechanism << "\n";
+  for (const CouplerPlan& c : plan.couplers)
+    os << "  " << c.first << " <-> " << c.second << ": " << c.mechanism << " (" << slot_name(c.slot) << ")\n";
+  for (const std::string& w : plan.warnings) os << "warning: " << w << "\n";
   return os.str();
 }
 
@@ -99,7 +118,18 @@ nlohmann::json plan_json(const Scene& scene, const Plan& plan, const Assets* ass
   }
   j["couplers"] = nlohmann::json::array();
   for (const CouplerPlan& c : plan.couplers)
-    j["couplers"].push_back({{"first", c.first}, {"second", c.second}, {"mechanism", c.mechanism}});
+    j["couplers"].push_back(
+        {{"first", c.first}, {"second", c.second}, {"mechanism", c.mechanism}, {"slot", slot_name(c.slot)}});
+  j["uncoupled"] = nlohmann::json::array();
+  for (const UncoupledPair& u : plan.uncoupled) {
+    nlohmann::json ju = {{"first", u.first}, {"second", u.second}, {"warning", u.warning}};
+    ju["first_objects"] = nlohmann::json::array();
+    ju["second_objects"] = nlohmann::json::array();
+    for (int i : u.first_objects) ju["first_objects"].push_back(scene.objects[size_t(i)].name);
+    for (int i : u.second_objects) ju["second_objects"].push_back(scene.objects[size_t(i)].name);
+    j["uncoupled"].push_back(ju);
+  }
+  j["warnings"] = plan.warnings;
   return j;
 }
 

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "couplers/registry.hpp"
 #include "scene/scene.hpp"
 #include "solvers/registry.hpp"
 
@@ -17,19 +18,35 @@ struct SolverPlan {
   std::vector<std::string> effects;  // what the materials need, nothing else is built
 };
 
+// A coupler that exists in this build and will run: its two solvers are both planned.
 struct CouplerPlan {
-  std::string first, second;  // solver names
-  std::string mechanism;      // sdf_impulse | position_projection | grid_momentum_exchange
+  std::string first, second;  // solver names, in the registry's order
+  std::string mechanism;      // e.g. sdf_impulse
+  CouplingSlot slot = CouplingSlot::AfterPredict;
+  int order = 0;
+  const CouplerInfo* info = nullptr;
+};
+
+// Two planned solvers that no coupler of this build joins: their objects will not interact.
+struct UncoupledPair {
+  std::string first, second;
+  std::vector<int> first_objects, second_objects;
+  std::string warning;  // names the objects and says they will not interact
 };
 
 struct Plan {
-  std::vector<SolverPlan> solvers;
-  std::vector<CouplerPlan> couplers;
+  std::vector<SolverPlan> solvers;    // in the solver registry's order
+  std::vector<CouplerPlan> couplers;  // in (slot, order) order: the order they run in
+  std::vector<UncoupledPair> uncoupled;
+  std::vector<std::string> warnings;  // printed by `plan` and `run`
   const SolverPlan* find(const std::string& solver) const;
 };
 
 // Throws SceneError (at the object's `solver` key) for a solver this build does not have.
-Plan make_plan(const Scene& scene, const SolverRegistry& registry);
+// Solvers come in registry order and each solver's objects in name order, so the order of
+// objects in the scene file never changes what runs.
+Plan make_plan(const Scene& scene, const SolverRegistry& registry,
+               const CouplerRegistry& couplers = CouplerRegistry::builtin());
 // With assets, also how many splat Gaussians each object took and how many stay static.
 std::string plan_text(const Scene& scene, const Plan& plan, const Assets* assets = nullptr);
 nlohmann::json plan_json(const Scene& scene, const Plan& plan, const Assets* assets = nullptr);

@@ -1,15 +1,30 @@
 #pragma once
-// The interface every solver driver implements (MPM now; SPH, XPBD, rigid bodies later).
-// A substep is split in two stages so couplers can act between them on shared quantities
-// (e.g. MPM grid velocities); the World calls the stages of all solvers in order.
+// The interface every solver driver implements. A substep runs the same stages for every
+// solver, with coupler slots between them (src/world/world.cpp, docs/architecture.md):
+//
+//   predict   (every solver)   e.g. MPM P2G + grid forces; rigid PD targets + body face
+//   couple    CouplingSlot::AfterPredict
+//   project   (every solver)   e.g. XPBD constraints, DFSPH pressure solves
+//   couple    CouplingSlot::AfterProject
+//   finish    (every solver)   e.g. MPM G2P; rigid step with the couplers' wrenches
+//   check     (every solver)   guards at the end of the substep
+//
+// A solver implements the stages it needs (the others do nothing) and exposes to couplers the
+// faces it has (grid, particles, bodies: solvers/faces.hpp); a coupler never casts a solver.
+// Host-side interface: virtual calls happen once per stage, never inside kernels.
 #include <cstddef>
 #include <string>
 #include <vector>
 
 #include "io/gaussian_cloud.hpp"
 #include "io/state_frame.hpp"
+#include "solvers/step_context.hpp"
 
 namespace splatsim {
+
+struct GridFace;
+struct ParticleFace;
+class BodyFace;
 
 struct EnergyBudget {
   double kinetic = 0;    // J
@@ -26,10 +41,20 @@ class Solver {
   virtual std::size_t device_bytes() const = 0;  // memory this solver allocated on the device
   // Largest stable substep for the current state, s (CFL and material limits, times cfl).
   virtual double stable_dt(double cfl) const = 0;
-  virtual void advance_pre_coupling(double dt) = 0;
-  virtual void advance_post_coupling(double dt) = 0;
-  // Throws NumericalError naming object, particle, time t (s) and the last dt if the state is not finite.
-  virtual void check(double t, double dt) const = 0;
+
+  // ---- the stages of one substep (ctx.t is the substep's start)
+  virtual void predict(const StepContext&) {}
+  virtual void project(const StepContext&) {}
+  virtual void finish(const StepContext&) {}
+  // At the end of the substep (time ctx.t_end()): throws NumericalError naming object,
+  // particle or joint, the time and ctx.dt if the state is not finite or not physical.
+  virtual void check(const StepContext& ctx) const = 0;
+
+  // ---- faces for couplers (null: this solver has none of that kind)
+  virtual GridFace* grid_face() { return nullptr; }
+  virtual ParticleFace* particle_face() { return nullptr; }
+  virtual BodyFace* body_face() { return nullptr; }
+
   virtual void append_state(StateFrame& frame) const = 0;
   virtual void append_gaussians(GaussianCloud& cloud) const = 0;
   virtual EnergyBudget energy() const = 0;

@@ -46,7 +46,13 @@ nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan
   for (const auto& s : world.solvers())
     j["solvers"].push_back({{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}});
   j["couplers"] = nlohmann::json::array();
-  for (const CouplerPlan& c : plan.couplers) j["couplers"].push_back(c.first + "-" + c.second + ":" + c.mechanism);
+  // What ran: every coupler with its counters (nodes touched, impulse exchanged, ...).
+  for (const auto& c : world.couplers()) {
+    nlohmann::json jc = {{"pair", c.plan.first + "-" + c.plan.second}, {"mechanism", c.plan.mechanism},
+                         {"slot", slot_name(c.plan.slot)}};
+    jc["counters"] = c.coupler->counters();
+    j["couplers"].push_back(jc);
+  }
   j["particles"] = r.particles;
   j["frames_written"] = r.frames_written;
   j["substeps"] = r.substeps;
@@ -103,6 +109,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
+  for (const std::string& w : plan.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   for (const auto& s : world.solvers())
     for (const std::string& w : s->warnings()) std::cerr << "splatsim: warning: " << w << "\n";
   if (options.progress)

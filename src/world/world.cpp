@@ -13,6 +13,8 @@ World::World(const Scene& scene, const Assets& assets, const Plan& plan, const S
     for (const GaussianCloud::Extra& e : assets.splat->extras) layout_.extras.push_back({e.name, {}});
   for (const SolverPlan& s : plan.solvers)
     solvers_.push_back(registry.find(s.solver)->create(scene, assets, s.objects));
+  for (const CouplerPlan& c : plan.couplers)
+    couplers_.push_back({c, c.info->create(scene, *find(c.first), *find(c.second))});
 }
 
 Solver* World::find(const std::string& name) const {
@@ -30,19 +32,30 @@ std::size_t World::particle_count() const {
 double World::next_dt() const {
   double dt = sim_.max_dt;
   for (const auto& s : solvers_) dt = std::min(dt, s->stable_dt(sim_.cfl));
+  for (const auto& c : couplers_) dt = std::min(dt, c.coupler->stable_dt(sim_.cfl));
   return dt;
 }
 
+void World::couple(CouplingSlot slot, const StepContext& ctx) {
+  for (const auto& c : couplers_)
+    if (c.plan.slot == slot) c.coupler->couple(ctx);
+}
+
 double World::substep(double dt_limit) {
-  const double dt = std::min(next_dt(), dt_limit);
-  for (const auto& s : solvers_) s->advance_pre_coupling(dt);
-  // Couplers act here, between the stages (none are needed by a single-solver scene).
-  for (const auto& s : solvers_) s->advance_post_coupling(dt);
-  time_ += dt;
-  last_dt_ = dt;
+  StepContext ctx;
+  ctx.t = time_;
+  ctx.dt = std::min(next_dt(), dt_limit);
+  ctx.step = steps_;
+  for (const auto& s : solvers_) s->predict(ctx);
+  couple(CouplingSlot::AfterPredict, ctx);
+  for (const auto& s : solvers_) s->project(ctx);
+  couple(CouplingSlot::AfterProject, ctx);
+  for (const auto& s : solvers_) s->finish(ctx);
+  time_ += ctx.dt;
+  last_dt_ = ctx.dt;
   ++steps_;
-  for (const auto& s : solvers_) s->check(time_, dt);
-  return dt;
+  for (const auto& s : solvers_) s->check(ctx);
+  return ctx.dt;
 }
 
 void World::advance_to(double t_end) {

@@ -1,6 +1,8 @@
 #pragma once
-// The World owns the solvers the Plan names (and only those) and steps them: substeps with
-// dt = min(user cap, every solver's stability limit, time left in the frame), guards after each.
+// The World owns the solvers and couplers the Plan names (and only those) and steps them:
+// substeps with dt = min(user cap, every solver's and coupler's limit, time left in the frame);
+// each substep runs the stages of solvers/solver.hpp with the couplers in their slots, then
+// the guards. The World's clock is the only one.
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -27,6 +29,11 @@ class World {
   std::size_t particle_count() const;
   const std::vector<std::unique_ptr<Solver>>& solvers() const { return solvers_; }
   Solver* find(const std::string& name) const;
+  struct PlannedCoupler {
+    CouplerPlan plan;
+    std::unique_ptr<Coupler> coupler;
+  };
+  const std::vector<PlannedCoupler>& couplers() const { return couplers_; }
 
   StateFrame state(int frame) const;
   GaussianCloud gaussians() const;  // every moving Gaussian the solvers export
@@ -36,6 +43,8 @@ class World {
   Simulation sim_;
   GaussianCloud layout_;  // empty cloud with the export's SH degree, normals and extra properties
   std::vector<std::unique_ptr<Solver>> solvers_;
+  std::vector<PlannedCoupler> couplers_;  // in (slot, order) order
+  void couple(CouplingSlot slot, const StepContext& ctx);
   double time_ = 0;
   double last_dt_ = 0;
   std::int64_t steps_ = 0;

@@ -5,30 +5,26 @@
 #include <sstream>
 
 #include "kernels/mpm/diagnostics.hpp"
-#include "kernels/mpm/fixed_corotated.hpp"
 #include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
 #include "kernels/mpm/sdf_collider.hpp"
 #include "kernels/splat/particle_gaussians.hpp"
+#include "solvers/mpm/materials.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/registry.hpp"
 
 namespace splatsim {
 
 namespace {
-MpmModel model_from_name(const std::string& name) {
-  if (name == "fixed_corotated") return MpmModel::FixedCorotated;
-  throw InputError("MPM has no material model '" + name + "'");
-}
-
-// Calls f with the constitutive model type for `model`: one template instantiation per
-// model, so the particle loops never branch on the material.
+// Calls f(M{}, params) with the material type of range o and its parameters: one template
+// instantiation per material, so the particle loops never branch on the material.
 template <class Fn>
-auto with_model(MpmModel model, Fn&& f) {
-  switch (model) {
-    case MpmModel::FixedCorotated: return f(mpm::FixedCorotated{});
-  }
-  return f(mpm::FixedCorotated{});
+auto with_material(const MpmSolver::ObjectRange& o, Fn&& f) {
+  return mpm::with_material_at(MpmMaterials{}, o.material, [&](auto m) {
+    using M = decltype(m);
+    return f(m, M::template params<Real>(o.material_values.data()));
+  });
 }
 
 int wall_type(WallKind k) {
@@ -54,7 +50,7 @@ constexpr int kGridPad = 2;  // cells of grid beyond each wall, so every stencil
 
 std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>& objects) {
   std::set<std::string> models;
-  for (int i : objects) models.insert(scene.objects[static_cast<size_t>(i)].material.model);
+  for (int i : objects) models.insert(mpm_spec(scene.objects[static_cast<size_t>(i)]).material.model);
   std::vector<std::string> effects;
   for (const std::string& m : models) effects.push_back("elasticity:" + m);
   const Vec3d& g = scene.sim.gravity;
@@ -65,7 +61,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
 }
 
 MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmObjectInit> inits) {
-  const double dx = scene.mpm.cell_size;
+  const double dx = mpm_settings(scene).cell_size;
   gravity_ = vec3<Real>(Real(scene.sim.gravity[0]), Real(scene.sim.gravity[1]), Real(scene.sim.gravity[2]));
   for (int a = 0; a < 3; ++a) {
     const double span = scene.domain.max[a] - scene.domain.min[a];
@@ -80,10 +76,10 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   geom_.wall = wall_type(scene.domain.boundary);
   geom_.friction = Real(scene.domain.friction);
 
-  // Group objects by material model, so each model's particles are one contiguous range.
+  // Group objects by material, so each material's particles are contiguous.
   std::stable_sort(inits.begin(), inits.end(), [&](const MpmObjectInit& a, const MpmObjectInit& b) {
-    return static_cast<int>(model_from_name(scene.objects[size_t(a.scene_index)].material.model)) <
-           static_cast<int>(model_from_name(scene.objects[size_t(b.scene_index)].material.model));
+    return mpm_spec(scene.objects[size_t(a.scene_index)]).material.index <
+           mpm_spec(scene.objects[size_t(b.scene_index)]).material.index;
   });
   size_t total = 0, total_tracers = 0;
   bool any_ghost = false;
@@ -103,16 +99,19 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   particles_.C = decltype(particles_.C)("splatsim::mpm::C", n);
   particles_.mass = decltype(particles_.mass)("splatsim::mpm::mass", n);
   particles_.vol0 = decltype(particles_.vol0)("splatsim::mpm::vol0", n);
-  particles_.mu = decltype(particles_.mu)("splatsim::mpm::mu", n);
-  particles_.lambda = decltype(particles_.lambda)("splatsim::mpm::lambda", n);
+  // Plastic state: as many slots as the most demanding material present (none: no allocation).
+  int slots = 0;
+  for (const MpmObjectInit& init : inits)
+    mpm::with_material_at(MpmMaterials{}, mpm_spec(scene.objects[size_t(init.scene_index)]).material.index,
+                          [&](auto m) { slots = std::max(slots, decltype(m)::state_slots); });
+  particles_.plastic = decltype(particles_.plastic)("splatsim::mpm::plastic", slots > 0 ? n : 0, slots);
   particles_.object = decltype(particles_.object)("splatsim::mpm::object", n);
   auto hx = Kokkos::create_mirror_view(particles_.x);
   auto hv = Kokkos::create_mirror_view(particles_.v);
   auto hF = Kokkos::create_mirror_view(particles_.F);
   auto hm = Kokkos::create_mirror_view(particles_.mass);
   auto hV = Kokkos::create_mirror_view(particles_.vol0);
-  auto hmu = Kokkos::create_mirror_view(particles_.mu);
-  auto hla = Kokkos::create_mirror_view(particles_.lambda);
+  auto hplastic = Kokkos::create_mirror_view(particles_.plastic);
   auto hobj = Kokkos::create_mirror_view(particles_.object);
   int p = 0;
   std::vector<std::uint32_t> tracer_source;  // splat index of each tracer
@@ -121,8 +120,10 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     ObjectRange range;
     range.name = o.name;
     range.begin = p;
-    range.model = model_from_name(o.material.model);
-    range.wave_speed = o.material.wave_speed();
+    const MpmMaterialSpec& mat = mpm_spec(o).material;
+    range.material = mat.index;
+    range.material_values = mat.values;
+    range.wave_speed = mat.wave_speed();
     range.color = o.color;
     range.opacity = o.opacity;
     range.export_particles = inits[k].export_particles;
@@ -134,10 +135,14 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
         hv(p, a) = Real(o.velocity[a]);
         for (int b = 0; b < 3; ++b) hF(p, a, b) = Real(a == b ? 1 : 0);
       }
-      hm(p) = Real(o.material.density * v0);
+      hm(p) = Real(mat.density * v0);
       hV(p) = Real(v0);
-      hmu(p) = Real(o.material.mu());
-      hla(p) = Real(o.material.lambda());
+      with_material(range, [&](auto m, const auto& params) {
+        Real state[mpm::kStateArray<decltype(m)>] = {};
+        decltype(m)::init_state(params, state);
+        for (int k = 0; k < decltype(m)::state_slots; ++k) hplastic(p, k) = state[k];
+        return 0;
+      });
       hobj(p) = static_cast<int>(k);
       ++p;
     }
@@ -165,13 +170,17 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   Kokkos::deep_copy(particles_.F, hF);
   Kokkos::deep_copy(particles_.mass, hm);
   Kokkos::deep_copy(particles_.vol0, hV);
-  Kokkos::deep_copy(particles_.mu, hmu);
-  Kokkos::deep_copy(particles_.lambda, hla);
+  Kokkos::deep_copy(particles_.plastic, hplastic);
   Kokkos::deep_copy(particles_.object, hobj);  // C is zero-initialised by its constructor
 
   colliders_ = make_mpm_colliders(scene, assets);
   grid_ = Grid("splatsim::mpm::grid", static_cast<size_t>(geom_.nodes()));
   scatter_ = GridScatter(grid_);
+  face_.nodes = grid_;
+  face_.geom = geom_;
+  for (const MpmObjectInit& init : inits)
+    face_.max_node_mass = std::max(face_.max_node_mass,
+                                   mpm_spec(scene.objects[size_t(init.scene_index)]).material.density * dx * dx * dx);
   double max_v2 = 0;  // initial velocities set the first CFL step
   for (const MpmObjectInit& init : inits) {
     const Vec3d& v = scene.objects[static_cast<size_t>(init.scene_index)].velocity;
@@ -182,9 +191,9 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
 
 std::size_t MpmSolver::device_bytes() const {
   const size_t n = static_cast<size_t>(particles_.size());
-  const size_t per_particle = (3 + 3 + 9 + 9 + 4) * sizeof(Real) + sizeof(int);
+  const size_t per_particle = (3 + 3 + 9 + 9 + 2 + particles_.plastic.extent(1)) * sizeof(Real) + sizeof(int);
   const size_t copies = static_cast<size_t>(ExecSpace().concurrency()) > 1 &&
-                                !std::is_same<GridScatter::internal_view_type, Grid>::value
+                                scatter_is_duplicated<GridScatter>::value
                             ? static_cast<size_t>(ExecSpace().concurrency())
                             : 0;
   const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * 12 * sizeof(Real) + driven_.device_bytes();
@@ -208,9 +217,9 @@ void MpmSolver::lap(double& bucket, std::chrono::steady_clock::time_point& t) co
   t = now;
 }
 
-void MpmSolver::advance_pre_coupling(double dt_in) {
-  const Real dt = Real(dt_in);
-  const ExecSpace exec;
+void MpmSolver::predict(const StepContext& ctx) {
+  const Real dt = Real(ctx.dt);
+  const ExecSpace& exec = ctx.exec;
   auto t = std::chrono::steady_clock::now();
   // contribute() adds into the grid, so it starts from zero (with atomic scatter, reset() zeroes
   // the grid itself and the copy is one cheap pass).
@@ -218,8 +227,8 @@ void MpmSolver::advance_pre_coupling(double dt_in) {
   scatter_.reset();
   lap(times_.clear, t);
   for (const ObjectRange& o : objects_)
-    with_model(o.model, [&](auto model) {
-      mpm::p2g<decltype(model)>(exec, o.begin, o.end, particles_, scatter_, geom_, dt);
+    with_material(o, [&](auto m, const auto& params) {
+      mpm::p2g<decltype(m)>(exec, o.begin, o.end, particles_, scatter_, geom_, dt, params);
       return 0;
     });
   ksv::contribute(grid_, scatter_);
@@ -231,23 +240,24 @@ void MpmSolver::advance_pre_coupling(double dt_in) {
   lap(times_.grid, t);
 }
 
-void MpmSolver::advance_post_coupling(double dt_in) {
-  const Real dt = Real(dt_in);
-  const ExecSpace exec;
+void MpmSolver::finish(const StepContext& ctx) {
+  const Real dt = Real(ctx.dt);
+  const ExecSpace& exec = ctx.exec;
   auto t = std::chrono::steady_clock::now();
   Real max_v2 = 0;
   for (const ObjectRange& o : objects_)
-    max_v2 = std::max(max_v2, with_model(o.model, [&](auto model) {
-                        return mpm::g2p<decltype(model)>(exec, o.begin, o.end, particles_, grid_, geom_, dt);
+    max_v2 = std::max(max_v2, with_material(o, [&](auto m, const auto& params) {
+                        return mpm::g2p<decltype(m)>(exec, o.begin, o.end, particles_, grid_, geom_, dt, params);
                       }));
   max_v2_ = max_v2;
   if (tracers_.size() > 0) mpm::g2p_tracers(exec, tracers_, grid_, geom_, dt);
   lap(times_.g2p, t);
 }
 
-void MpmSolver::check(double t, double dt) const {
+void MpmSolver::check(const StepContext& ctx) const {
   if (max_v2_ < mpm::non_finite_flag<Real>()) return;
-  const ExecSpace exec;
+  const double t = ctx.t_end(), dt = ctx.dt;
+  const ExecSpace& exec = ctx.exec;
   for (const ObjectRange& o : objects_) {
     const int bad = mpm::first_nonfinite(exec, o.begin, o.end, particles_);
     if (bad < 0) continue;
@@ -333,8 +343,8 @@ EnergyBudget MpmSolver::energy() const {
   e.kinetic = m[4];
   e.potential = -(gravity_[0] * m[5] + gravity_[1] * m[6] + gravity_[2] * m[7]);
   for (const ObjectRange& o : objects_)
-    e.elastic += with_model(o.model, [&](auto model) {
-      return mpm::elastic_energy<decltype(model)>(exec, o.begin, o.end, particles_);
+    e.elastic += with_material(o, [&](auto m, const auto& params) {
+      return mpm::elastic_energy<decltype(m)>(exec, o.begin, o.end, particles_, params);
     });
   return e;
 }
@@ -347,6 +357,11 @@ void register_mpm_solver(SolverRegistry& registry) {
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
     return std::make_unique<MpmSolver>(scene, assets, prepare_mpm_objects(scene, assets, objects));
   };
+  info.validate = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) {
+    prepare_mpm_objects(scene, assets, objects);  // the fill's checks; no particles or grid allocated
+    return std::vector<std::string>{};
+  };
+  info.scene_keys = register_mpm_keys;
   registry.add(std::move(info));
 }
 

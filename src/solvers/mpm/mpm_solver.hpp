@@ -11,12 +11,11 @@
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
 #include "solvers/mpm/mpm_setup.hpp"
+#include "solvers/faces.hpp"
 #include "solvers/solver.hpp"
 #include "splat/driven_gaussians.hpp"
 
 namespace splatsim {
-
-enum class MpmModel { FixedCorotated };
 
 class MpmSolver final : public Solver {
  public:
@@ -27,7 +26,8 @@ class MpmSolver final : public Solver {
   struct ObjectRange {
     std::string name;
     int begin = 0, end = 0;  // particle index range
-    MpmModel model = MpmModel::FixedCorotated;
+    int material = 0;        // index in MpmMaterials (src/solvers/mpm/materials.hpp)
+    std::vector<double> material_values;  // its scene keys, in the material's order
     double wave_speed = 0;   // m/s
     Vec3d color{0.8, 0.8, 0.8};
     double opacity = 0.95;
@@ -42,9 +42,10 @@ class MpmSolver final : public Solver {
   std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
   std::size_t device_bytes() const override;
   double stable_dt(double cfl) const override;
-  void advance_pre_coupling(double dt) override;   // P2G, grid velocity, gravity, walls
-  void advance_post_coupling(double dt) override;  // G2P, deformation update, clamp
-  void check(double t, double dt) const override;
+  void predict(const StepContext& ctx) override;  // P2G, grid velocity, gravity, walls, static colliders
+  void finish(const StepContext& ctx) override;   // G2P, deformation update, clamp
+  void check(const StepContext& ctx) const override;
+  GridFace* grid_face() override { return &face_; }
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;
@@ -71,6 +72,7 @@ class MpmSolver final : public Solver {
   Particles particles_;
   Grid grid_;
   GridScatter scatter_;
+  GridFace face_;  // the grid as couplers see it
   std::vector<ObjectRange> objects_;
   std::vector<MpmCollider> colliders_;  // static SDF boundaries (none: no collider kernel runs)
   std::vector<std::uint8_t> ghost_;  // host, per particle: never exported (empty: no ghosts)

@@ -10,6 +10,7 @@
 #include "rigid/contact_sdf.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
 #include "solvers/registry.hpp"
+#include "solvers/rigid/rigid_keys.hpp"
 
 namespace splatsim {
 
@@ -72,14 +73,16 @@ RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup se
       warnings_(std::move(setup.warnings)),
       qpos_(std::move(setup.qpos)),
       qvel_(std::move(setup.qvel)),
-      dt_cap_(scene.rigid.dt) {
+      dt_cap_(rigid_settings(scene).dt),
+      q_checked_(qpos_) {  // check() bounds each substep's change from the start
   for (const RigidObjectInit& o : objects_) object_names_.push_back(o.range.name);
   stepper_ = std::make_unique<rigid::ContactStepper>(model_, contact_params(scene.rigid));
-  stepper_->integrator = integrator_of(scene.rigid.integrator);
+  stepper_->integrator = integrator_of(rigid_settings(scene).integrator);
   stepper_->pd = std::move(setup.pd);
   stepper_->statics = collider_statics(scene, assets);
   fext_.assign(6 * static_cast<std::size_t>(model_.nlinks()), 0.0);
   update_poses();
+  build_body_face();
   // Gaussians that ride links: the splat's (splat bodies) and the virtual assets' surfels.
   std::vector<std::uint32_t> sources;
   std::vector<int> links;
@@ -124,11 +127,14 @@ std::size_t RigidSolver::device_bytes() const {
 
 void RigidSolver::append_gaussians(GaussianCloud& cloud) const {
   // x = p(t) + R(t) offset, F = R(t) R(0)^T: a rigid motion of every Gaussian.
+  if (riders_.empty()) return;  // no object emits Gaussians (R0_ is only set with riders)
   std::vector<M3> Rrel(st_.size());
   for (std::size_t l = 0; l < st_.size(); ++l) Rrel[l] = st_[l].Rw * transpose(R0_[l]);
   for (const Riders& r : riders_) {
-    auto hx = Kokkos::create_mirror_view(r.x);
-    auto hF = Kokkos::create_mirror_view(r.F);
+    // Mirror with the current values: world-fixed riders are skipped below, and the whole
+    // mirror goes back to the device (a bare mirror would zero them on a GPU).
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.x);
+    auto hF = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.F);
     for (int t = 0; t < r.gaussians.size(); ++t) {
       const int l = r.link[static_cast<std::size_t>(t)];
       if (l < 0) continue;  // fixed in the world: initial_state already holds it
@@ -151,7 +157,8 @@ double RigidSolver::stable_dt(double) const {
   return dt_cap_ > 0 ? dt_cap_ : std::numeric_limits<double>::infinity();
 }
 
-void RigidSolver::advance_pre_coupling(double dt) {
+void RigidSolver::predict(const StepContext& ctx) {
+  const double time = ctx.t, dt = ctx.dt;
   // Applied joint forces: gravity compensation g(q) (the bias at rest) and motor actuators
   // tau = gear clamp(u) at the start of the step.
   std::fill(stepper_->tau.begin(), stepper_->tau.end(), 0.0);
@@ -166,7 +173,7 @@ void RigidSolver::advance_pre_coupling(double dt) {
   for (const RigidObjectInit& o : objects_) {
     if (o.motor_schedule.empty()) continue;
     std::vector<double> u(o.motors.size()), du(o.motors.size());
-    o.motor_schedule.at(time_, u.data(), du.data());
+    o.motor_schedule.at(time, u.data(), du.data());
     for (std::size_t m = 0; m < u.size(); ++m) {
       const rigid::Actuator& a = model_.actuators[static_cast<std::size_t>(o.motors[m])];
       double f = a.ctrllimited ? std::min(std::max(u[m], a.ctrlrange[0]), a.ctrlrange[1]) : u[m];
@@ -178,27 +185,42 @@ void RigidSolver::advance_pre_coupling(double dt) {
   for (const RigidObjectInit& o : objects_) {
     if (o.schedule.empty()) continue;
     std::vector<double> q(o.controlled_dofs.size()), qd(o.controlled_dofs.size());
-    o.schedule.at(time_ + dt, q.data(), qd.data());
+    o.schedule.at(time + dt, q.data(), qd.data());
     for (std::size_t i = 0; i < q.size(); ++i) {
       rigid::PdController& pd = stepper_->pd[static_cast<std::size_t>(o.controlled_dofs[i])];
       pd.q_target = q[i];
       pd.qd_target = qd[i];
     }
   }
+  refresh_body_face();
 }
 
-void RigidSolver::advance_post_coupling(double dt) {
+void RigidSolver::finish(const StepContext& ctx) {
+  const double dt = ctx.dt;
+  apply_face_impulses(dt);
   if (model_.nv > 0) {
     stepper_->dt = dt;
     stepper_->fext = fext_;
     if (!stepper_->step(qpos_, qvel_)) failed_ = true;
   }
   std::fill(fext_.begin(), fext_.end(), 0.0);
-  time_ += dt;
   update_poses();
 }
 
-void RigidSolver::check(double t, double dt) const {
+namespace {
+// Physical bounds of the guard: no real scene gets near them (the fastest motors and spindles
+// turn below 1e4 rad/s; rigid bodies at the time steps of a scene stay far below the speed of
+// sound), yet a solver blowing up on overlapping links or violated limits crosses them in one
+// step while every number is still finite.
+constexpr double kMaxAngularSpeed = 1e4;  // rad/s, hinge, ball and free-body angular dofs
+constexpr double kMaxLinearSpeed = 1e3;   // m/s, slide and free-body linear dofs
+// A substep may move a coordinate by at most (bound x dt) plus this much, which leaves room for
+// position corrections (split impulse, Baumgarte) that push overlapping shapes apart.
+constexpr double kMaxJump = 1.0;  // rad or m
+}  // namespace
+
+void RigidSolver::check(const StepContext& ctx) const {
+  const double t = ctx.t_end(), dt = ctx.dt;
   auto fail = [&](const std::string& what, int link) {
     std::string object = "?";
     for (const RigidObjectInit& o : objects_)
@@ -217,6 +239,33 @@ void RigidSolver::check(double t, double dt) const {
     for (int k = 0; k < L.nv; ++k)
       if (!std::isfinite(qvel_[L.dadr + k])) fail("velocity is not finite", i);
   }
+  // Finite but absurd: speeds beyond the physical bounds, or a coordinate that jumped further
+  // in one substep than those speeds allow (quaternions are normalised, so only hinge, slide and
+  // free-body positions are compared).
+  auto bound = [&](double value, double limit, const char* what, const char* unit, int link) {
+    if (std::abs(value) <= limit) return;
+    std::ostringstream os;
+    os << what << " " << value << " " << unit << " exceeds the physical bound " << limit << " " << unit
+       << " (the state has diverged: overlapping links or joints outside their limits at the start, or too large a time step)";
+    fail(os.str(), link);
+  };
+  for (int i = 0; i < model_.nlinks(); ++i) {
+    const rigid::Link& L = model_.links[i];
+    const bool slide = L.type == rigid::JointType::Slide;
+    for (int k = 0; k < L.nv; ++k) {
+      const bool linear = slide || (L.type == rigid::JointType::Free && k < 3);
+      bound(qvel_[L.dadr + k], linear ? kMaxLinearSpeed : kMaxAngularSpeed, linear ? "speed" : "angular speed",
+            linear ? "m/s" : "rad/s", i);
+    }
+    if (q_checked_.size() != qpos_.size()) continue;
+    const int compared = L.type == rigid::JointType::Free ? 3 : (L.type == rigid::JointType::Hinge || slide) ? 1 : 0;
+    for (int k = 0; k < compared; ++k) {
+      const bool linear = L.type != rigid::JointType::Hinge;
+      bound(qpos_[L.qadr + k] - q_checked_[L.qadr + k], (linear ? kMaxLinearSpeed : kMaxAngularSpeed) * dt + kMaxJump,
+            "change in one substep of", linear ? "m" : "rad", i);
+    }
+  }
+  q_checked_ = qpos_;
 }
 
 int RigidSolver::link_index(const std::string& object, const std::string& link) const {
@@ -284,12 +333,12 @@ EnergyBudget RigidSolver::energy() const {
 }
 
 std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int>& objects) {
-  std::vector<std::string> e = {"integrator:" + scene.rigid.integrator, "contacts:pgs"};
+  std::vector<std::string> e = {"integrator:" + rigid_settings(scene).integrator, "contacts:pgs"};
   bool robot = false, body = false, control = false;
   for (int i : objects) {
     const ObjectSpec& o = scene.objects[static_cast<std::size_t>(i)];
-    (o.rigid.robot.empty() ? body : robot) = true;
-    control = control || o.rigid.controlled;
+    (rigid_spec(o).robot.empty() ? body : robot) = true;
+    control = control || rigid_spec(o).controlled;
   }
   if (robot) e.push_back("articulations");
   if (body) e.push_back("rigid_bodies");
@@ -299,7 +348,7 @@ std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int
       break;
     }
   if (control) e.push_back("pd_control");
-  if (scene.rigid.ground) e.push_back("ground_plane");
+  if (rigid_settings(scene).ground) e.push_back("ground_plane");
   return e;
 }
 
@@ -311,6 +360,8 @@ void register_rigid_solver(SolverRegistry& registry) {
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
     return std::make_unique<RigidSolver>(scene, assets, prepare_rigid_objects(scene, assets, objects));
   };
+  info.validate = validate_rigid_objects;
+  info.scene_keys = register_rigid_keys;
   registry.add(std::move(info));
 }
 

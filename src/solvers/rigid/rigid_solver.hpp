@@ -5,16 +5,17 @@
 // joint limits. Host code: one scene's handful of articulations is latency-bound; the batched
 // Kokkos path for many independent copies is rigid/batch.hpp.
 //
-// Coupling interface (the couplers of a later issue use exactly this): between
-// advance_pre_coupling and advance_post_coupling a coupler reads link poses and point
-// velocities and adds wrenches with apply_force; the step in advance_post_coupling applies the
-// accumulated wrenches over dt and clears them.
+// Coupling: predict refreshes the body face (solvers/faces.hpp: every link's pose and twist and
+// every collision shape's SDF, on the device); couplers add impulses to the face's fixed-point
+// accumulator (or host code adds wrenches with apply_force); finish applies them over the
+// substep in the step and clears them.
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "rigid/contacts.hpp"
 #include "solvers/rigid/rigid_setup.hpp"
+#include "solvers/faces.hpp"
 #include "solvers/solver.hpp"
 #include "splat/driven_gaussians.hpp"
 
@@ -29,9 +30,10 @@ class RigidSolver final : public Solver {
   // The model and state are host memory; the Gaussians that bodies carry are on the device.
   std::size_t device_bytes() const override;
   double stable_dt(double cfl) const override;
-  void advance_pre_coupling(double dt) override;   // PD targets for the end of the step
-  void advance_post_coupling(double dt) override;  // the step, with the couplers' wrenches
-  void check(double t, double dt) const override;
+  void predict(const StepContext& ctx) override;  // PD targets for the end of the step, body face
+  void finish(const StepContext& ctx) override;   // the step, with the couplers' wrenches
+  void check(const StepContext& ctx) const override;
+  BodyFace* body_face() override { return &face_; }
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;  // bodies made of splat Gaussians
   EnergyBudget energy() const override;
@@ -53,7 +55,6 @@ class RigidSolver final : public Solver {
   const std::vector<double>& qvel() const { return qvel_; }
   const std::vector<RigidObjectInit>& objects() const { return objects_; }
   const rigid::ContactStepper& stepper() const { return *stepper_; }
-  double time() const { return time_; }
 
  private:
   rigid::ArticulationModel model_;
@@ -77,9 +78,17 @@ class RigidSolver final : public Solver {
   std::vector<rigid::M3> R0_;
   void add_riders(std::shared_ptr<const GaussianCloud> cloud, std::vector<std::uint32_t> sources, std::vector<int> links);
   double dt_cap_ = 0;
-  double time_ = 0;
   bool failed_ = false;
+  // The guard's memory: joint positions at the last check (the start, before the first step),
+  // so that check() can bound each substep's change.
+  mutable std::vector<double> q_checked_;
   void update_poses();
+  // The body face (rigid_body_face.cpp): built once, refreshed every predict, drained every finish.
+  BodyFace face_;
+  std::vector<int> face_shape_;  // per face shape: its index in the stepper model's shapes
+  void build_body_face();
+  void refresh_body_face();
+  void apply_face_impulses(double dt);
 };
 
 std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int>& objects);

@@ -1,0 +1,57 @@
+#pragma once
+// Narrow device-side faces through which couplers see solvers (never a cast to a solver type).
+// A solver that has a kind of state returns its face from Solver::grid_face / particle_face /
+// body_face; the face's Views are the solver's own (no copies), valid between the stages of
+// the substep the coupler runs in.
+#include <string>
+#include <vector>
+
+#include "backends/exec_space.hpp"
+#include "kernels/coupling/body_state.hpp"
+#include "kernels/geometry/sdf_sampler.hpp"
+#include "kernels/mpm/state.hpp"
+
+namespace splatsim {
+
+// MPM background grid. In CouplingSlot::AfterPredict the nodes hold (mass, velocity) after the
+// grid forces, walls and static colliders; a coupler may change node velocities (the solver's
+// finish stage transfers them back to the particles).
+struct GridFace {
+  mpm::GridNodes<Real, Device> nodes;  // (mass kg, velocity m/s x3) per node
+  mpm::GridGeom<Real> geom;            // origin, dx, node counts, domain box
+  double max_node_mass = 0;            // kg, an upper bound (rest density x dx^3): sizes fixed-point quanta
+};
+
+// Particles of a particle solver (SPH, XPBD): positions, velocities, masses, radii.
+struct ParticleFace {
+  Kokkos::View<Real* [3], Device> x;  // m
+  Kokkos::View<Real* [3], Device> v;  // m/s
+  Kokkos::View<Real*, Device> mass;   // kg
+  Kokkos::View<Real*, Device> radius; // m
+};
+
+using BodyLinkState = coupling::BodyLinkState<Real>;
+
+// A collision shape of a link, its SDF placed in the world at the substep's start.
+struct BodyShape {
+  int link = -1;  // index into BodyFace::links (-1: fixed in the world)
+  geometry::SdfSampler<Real, Device> sdf;  // world frame, negative inside; baked grids live on the device
+  Real lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // world bounding box of the solid, m
+  double friction = -1;  // Coulomb coefficient of the shape; < 0: the coupler's default
+  std::string name;      // "<object>/<link>" for messages and counters
+};
+
+// All rigid bodies of a solver. Couplers add impulses [linear (N s); angular about the link
+// origin (N m s)] to `impulse` in 64-bit fixed point (integer sums do not depend on the order
+// of the threads, so results are bit-identical for any thread count); the rigid solver's finish
+// stage applies them as a wrench over the substep and zeroes the accumulator.
+class BodyFace {
+ public:
+  std::vector<BodyShape> shapes;                       // refreshed every predict
+  Kokkos::View<BodyLinkState*, Device> links;          // refreshed every predict
+  Kokkos::View<long long* [6], Device> impulse;        // fixed point, per link
+  double linear_quantum = 0;   // N s per fixed-point unit (a power of two)
+  double angular_quantum = 0;  // N m s per fixed-point unit (a power of two)
+};
+
+}  // namespace splatsim
