@@ -23,3 +23,5 @@ target_compile_definitions(bench_rigid_humanoid PRIVATE SPLATSIM_BENCH_SHARED_DI
 add_executable(bench_rigid_accuracy rigid_accuracy.cpp)
 target_link_libraries(bench_rigid_accuracy PRIVATE splatsim_core)
 target_compile_definitions(bench_rigid_accuracy PRIVATE SPLATSIM_BENCH_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+add_executable(bench_cell_list_sort cell_list_sort.cpp)
+target_link_libraries(bench_cell_list_sort PRIVATE splatsim_core)
