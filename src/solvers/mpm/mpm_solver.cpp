@@ -218,6 +218,7 @@ void MpmSolver::lap(double& bucket, std::chrono::steady_clock::time_point& t) co
 }
 
 void MpmSolver::predict(const StepContext& ctx) {
+  maybe_resort(ctx);  // every sort_every substeps (mpm_resort.cpp)
   const Real dt = Real(ctx.dt);
   const ExecSpace& exec = ctx.exec;
   auto t = std::chrono::steady_clock::now();
@@ -262,7 +263,7 @@ void MpmSolver::check(const StepContext& ctx) const {
     const int bad = mpm::first_nonfinite(exec, o.begin, o.end, particles_);
     if (bad < 0) continue;
     std::ostringstream os;
-    os << "numerical failure: object '" << o.name << "' (mpm), particle " << (bad - o.begin)
+    os << "numerical failure: object '" << o.name << "' (mpm), particle " << (original_index(bad) - o.begin)
        << ", has a non-finite position, velocity or deformation gradient at t = " << t
        << " s (last substep dt = " << dt << " s). Try a smaller simulation.max_dt or cfl.";
     throw NumericalError(os.str());
@@ -276,6 +277,7 @@ void MpmSolver::append_state(StateFrame& frame) const {
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
   auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.v);
   auto hF = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.F);
+  const std::vector<int> at = export_order();  // construction order, whatever the re-sorts did
   for (const ObjectRange& o : objects_) {
     ObjectState s;
     s.name = o.name;
@@ -284,12 +286,14 @@ void MpmSolver::append_state(StateFrame& frame) const {
     s.x.reserve(s.count * 3);
     s.v.reserve(s.count * 3);
     s.F.reserve(s.count * 9);
-    for (int p = o.begin; p < o.end; ++p)
+    for (int q = o.begin; q < o.end; ++q) {
+      const int p = at[static_cast<size_t>(q)];
       for (int a = 0; a < 3; ++a) {
         s.x.push_back(hx(p, a));
         s.v.push_back(hv(p, a));
         for (int b = 0; b < 3; ++b) s.F.push_back(hF(p, a, b));
       }
+    }
     frame.objects.push_back(std::move(s));
   }
 }
@@ -309,6 +313,7 @@ void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
   auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
   auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
+  const std::vector<int> at = export_order();  // construction order, whatever the re-sorts did
   for (const ObjectRange& o : objects_) {
     if (!o.export_particles) continue;
     const float logit = static_cast<float>(std::log(o.opacity / (1 - o.opacity)));
@@ -316,7 +321,8 @@ void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
     size_t exported = 0;
     for (int p = o.begin; p < o.end; ++p) exported += ghost_.empty() || !ghost_[static_cast<size_t>(p)];
     cloud.resize(g + exported);
-    for (int p = o.begin; p < o.end; ++p) {
+    for (int q = o.begin; q < o.end; ++q) {
+      const int p = at[static_cast<size_t>(q)];
       if (!ghost_.empty() && ghost_[static_cast<size_t>(p)]) continue;
       for (int a = 0; a < 3; ++a) {
         cloud.xyz[g * 3 + a] = static_cast<float>(hx(p, a));

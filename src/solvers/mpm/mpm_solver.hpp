@@ -8,6 +8,7 @@
 #include "backends/exec_space.hpp"
 #include "kernels/mpm/state.hpp"
 #include "kernels/mpm/tracers.hpp"
+#include "kernels/spatial/cell_list.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
 #include "solvers/mpm/mpm_setup.hpp"
@@ -59,6 +60,20 @@ class MpmSolver final : public Solver {
   mpm::Tracers<Real, Device>& tracers() { return tracers_; }
   const std::vector<std::uint32_t>& tracer_sources() const { return driven_.sources(); }
 
+  // Periodic re-sort into cell order (mpm_resort.cpp): at the start of predict on every
+  // sort_every-th substep (0: never), within each object's range so ranges stay contiguous.
+  // Invisible in the outputs: state and Gaussians are exported in construction order.
+  void set_sort_every(int substeps) { sort_every_ = substeps; }
+  int sort_every() const { return sort_every_; }
+  void resort_particles(const ExecSpace& exec);  // into cell order now
+  // Reorders every per-particle array: the particle at index order(k) moves to k. Each
+  // order(k) must lie in the object range of k (as resort_particles produces).
+  void permute_particles(const ExecSpace& exec, const Kokkos::View<int*, Device>& order);
+  // Host: export_order()[q] is the current index of the particle created q-th (the order of
+  // the state and Gaussian exports); the identity until a permutation happened.
+  std::vector<int> export_order() const;
+  int original_index(int p) const;  // construction index of the particle now at p
+
   // Per-stage wall time (fenced; for bench programs only, it serialises the stages).
   struct StageTimes {
     double clear = 0, p2g = 0, grid = 0, g2p = 0;
@@ -82,6 +97,11 @@ class MpmSolver final : public Solver {
   std::shared_ptr<const GaussianCloud> splat_;
   DrivenGaussians driven_;  // their rest shapes and the export
   void append_particle_gaussians(GaussianCloud& cloud) const;
+  int sort_every_ = 50;  // substeps between re-sorts (bench_mpm_throughput, docs/performance.md)
+  Kokkos::View<int*, Device> original_;  // per particle: its construction index (empty: identity)
+  Kokkos::View<int*, Device> sort_order_;  // scratch of resort_particles
+  spatial::CellList<Device> cells_;       // scratch of resort_particles
+  void maybe_resort(const StepContext& ctx);
   Real max_v2_ = 0;
   bool timing_ = false;
   StageTimes times_;
