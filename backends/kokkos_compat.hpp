@@ -7,6 +7,7 @@
 //    do not exist in 3.4.  Use Kokkos::atomic_add(p, T(1)) / atomic_fetch_add, valid in all.
 #include <Kokkos_Core.hpp>
 #include <Kokkos_ScatterView.hpp>
+#include <type_traits>
 
 namespace splatsim::kmath {
 #if KOKKOS_VERSION >= 30700
@@ -55,4 +56,12 @@ template <> struct Eps<double> { static constexpr double value = 2.2204460492503
 
 namespace splatsim {
 namespace ksv = Kokkos::Experimental;  // ScatterView, ScatterSum, contribute, ...
+
+// Whether a ScatterView type keeps one copy per thread (ScatterDuplicated: OpenMP) or scatters
+// atomically into the one view (GPUs). Read from the type's own template argument, since
+// ScatterView::internal_view_type is private from Kokkos 4.
+template <class SV> struct scatter_is_duplicated;
+template <class D, class L, class Dev, class Op, class Dup, class Contr>
+struct scatter_is_duplicated<ksv::ScatterView<D, L, Dev, Op, Dup, Contr>>
+    : std::is_same<Dup, ksv::ScatterDuplicated> {};
 }

@@ -1,12 +1,60 @@
-# Host code: everything in src/ but the CLI entry point is the engine library.
+# Host code: everything in src/ but the CLI entry point is the engine library, splatsim_core.
+#
+# Host-only sources (splatsim_host, folded into splatsim_core) are compiled by the host compiler
+# only, never by nvcc: toml++ (and other host libraries' headers) do not survive nvcc. They must not
+# include Kokkos, directly or through a header (nothing from kernels/ or backends/, no header that
+# pulls those in): splatsim_host does not link Kokkos, so such an include fails in every build,
+# OpenMP included, and the classification cannot rot unnoticed.
+# Classifying a new file: a .cpp under a folder in SPLATSIM_HOST_ONLY_DIRS is host-only; elsewhere
+# list it in SPLATSIM_HOST_ONLY_FILES if it uses a host-only library (toml++, assimp, ...) and
+# includes no Kokkos header. Everything else (kernels' drivers, solvers, couplers, anything that
+# includes Kokkos) goes through the Kokkos compiler (nvcc_wrapper for CUDA) by default.
+set(SPLATSIM_HOST_ONLY_DIRS scene io)
+set(SPLATSIM_HOST_ONLY_FILES assets/mesh.cpp assets/mesh_info.cpp)
+
 file(GLOB_RECURSE SPLATSIM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${PROJECT_SOURCE_DIR}/backends/embree/*.cpp)
 list(FILTER SPLATSIM_CORE_SOURCES EXCLUDE REGEX ".*/cli/main\\.cpp$")
+# Solvers and couplers switched off (options in the top CMakeLists.txt) leave their folders out.
+foreach(_s ${SPLATSIM_SOLVER_NAMES})
+  string(TOUPPER ${_s} _uc)
+  if(NOT SPLATSIM_WITH_${_uc})
+    list(FILTER SPLATSIM_CORE_SOURCES EXCLUDE REGEX "/src/solvers/${_s}/")
+  endif()
+endforeach()
+foreach(_c ${SPLATSIM_COUPLER_NAMES})
+  if(NOT SPLATSIM_HAVE_COUPLER_${_c})
+    list(FILTER SPLATSIM_CORE_SOURCES EXCLUDE REGEX "/src/couplers/${_c}/")
+  endif()
+endforeach()
+set(SPLATSIM_HOST_SOURCES)
+foreach(_dir ${SPLATSIM_HOST_ONLY_DIRS})
+  file(GLOB_RECURSE _host CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/*.cpp)
+  list(APPEND SPLATSIM_HOST_SOURCES ${_host})
+endforeach()
+foreach(_file ${SPLATSIM_HOST_ONLY_FILES})
+  list(APPEND SPLATSIM_HOST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${_file})
+endforeach()
+list(REMOVE_ITEM SPLATSIM_CORE_SOURCES ${SPLATSIM_HOST_SOURCES})
+
+add_library(splatsim_host OBJECT ${SPLATSIM_HOST_SOURCES})
+target_include_directories(splatsim_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(splatsim_host PUBLIC Eigen3::Eigen hdf5::hdf5 PkgConfig::TOMLPP
+                      nlohmann_json::nlohmann_json assimp::assimp)
+# With nvcc_wrapper as CMAKE_CXX_COMPILER (the cuda preset) these go straight to its host compiler.
+# With a plain host compiler and Kokkos' launch-compiler rule, they are not launched through
+# nvcc_wrapper anyway, as they do not link Kokkos.
+get_filename_component(_cxx_name "${CMAKE_CXX_COMPILER}" NAME)
+if(_cxx_name STREQUAL "nvcc_wrapper")
+  target_compile_options(splatsim_host PRIVATE --host-only)
+endif()
+
 add_library(splatsim_core STATIC ${SPLATSIM_CORE_SOURCES})
 find_package(tinyxml2 CONFIG REQUIRED)  # src/rigid/mjcf_loader.cpp
 target_link_libraries(splatsim_core PRIVATE tinyxml2::tinyxml2)
 target_include_directories(splatsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(splatsim_core PUBLIC splatsim_kernels Eigen3::Eigen hdf5::hdf5
+# Linking the object library puts its objects into splatsim_core (and passes its usage on).
+target_link_libraries(splatsim_core PUBLIC splatsim_host splatsim_kernels Eigen3::Eigen hdf5::hdf5
                       PkgConfig::TOMLPP nlohmann_json::nlohmann_json embree assimp::assimp)
 target_compile_definitions(splatsim_core PUBLIC SPLATSIM_VERSION="${PROJECT_VERSION}")
 
