@@ -13,6 +13,7 @@
 
 #include "kernels/mpm/diagnostics.hpp"
 #include "plan/plan.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "world/world.hpp"
 
@@ -35,7 +36,7 @@ Result run(double dx, double cfl) {
   s.sim.gravity = {0, 0, 0};
   s.sim.max_dt = 1.0;
   s.sim.cfl = cfl;
-  s.mpm.cell_size = dx;
+  set_mpm_settings(s, MpmSettings{dx});
   // A fixed cross-section (so the sampled boundary layer shrinks with dx), away from the side walls.
   const double h = 2.5, margin = 3 * dx;
   s.domain.min = {0, 0, 0};
@@ -46,9 +47,7 @@ Result run(double dx, double cfl) {
   o.shape.kind = ShapeKind::Box;
   o.shape.center = {0.5 * kL, margin + 0.5 * h, margin + 0.5 * h};
   o.shape.size = {kL, h, h};
-  o.material.density = kRho;
-  o.material.youngs_modulus = kE;
-  o.material.poisson_ratio = 0;
+  set_mpm_spec(o, {make_mpm_material("fixed_corotated", kRho, {{"youngs_modulus", kE}, {"poisson_ratio", 0}})});
   o.sample_spacing = 0.5;
   s.objects.push_back(o);
   const Assets assets = load_assets(s);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "plan/plan.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "world/world.hpp"
 
@@ -27,7 +28,7 @@ Scene block_scene(long target_particles, double dx, double spacing) {
   s.path = "bench";
   s.sim.duration = 1;
   s.sim.max_dt = 1e-4;
-  s.mpm.cell_size = dx;
+  set_mpm_settings(s, MpmSettings{dx});
   s.domain.min = {0, 0, 0};
   s.domain.max = {side + 8 * dx, side + 8 * dx, side + 8 * dx};
   s.domain.boundary = WallKind::Slip;
@@ -36,9 +37,7 @@ Scene block_scene(long target_particles, double dx, double spacing) {
   o.shape.kind = ShapeKind::Box;
   o.shape.center = {0.5 * s.domain.max[0], 0.5 * s.domain.max[1], 0.5 * side + dx};
   o.shape.size = {side, side, side};
-  o.material.density = 1000;
-  o.material.youngs_modulus = 1e5;
-  o.material.poisson_ratio = 0.3;
+  set_mpm_spec(o, {make_mpm_material("fixed_corotated", 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}})});
   o.sample_spacing = spacing;
   s.objects.push_back(o);
   return s;

@@ -29,11 +29,11 @@ int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Dev
 
 // Total elastic energy sum_p V0 Psi(F_p), J.
 template <class Model, class Exec, class T, class Device>
-double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, Device>& p) {
+double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, Device>& p,
+                      const typename Model::template Params<T>& mp) {
   const auto F = p.F;
   const auto vol0 = p.vol0;
-  const auto mu = p.mu;
-  const auto lambda = p.lambda;
+  const auto plastic = p.plastic;
   double e = 0;
   Kokkos::parallel_reduce(
       "splatsim::mpm::elastic_energy", Kokkos::RangePolicy<Exec>(exec, begin, end),
@@ -41,7 +41,9 @@ double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, D
         Mat3<T> Fp;
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) Fp(a, b) = F(pi, a, b);
-        sum += double(vol0(pi) * Model::energy_density(Fp, mu(pi), lambda(pi)));
+        T state[kStateArray<Model>] = {};
+        for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
+        sum += double(vol0(pi) * Model::energy_density(mp, Fp, state));
       },
       e);
   return e;

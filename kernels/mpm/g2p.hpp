@@ -10,9 +10,11 @@ namespace splatsim::mpm {
 template <class T>
 KOKKOS_INLINE_FUNCTION constexpr T non_finite_flag() { return T(1e30); }
 
+// Particles [begin, end) are all of material Model, with parameters mp.
 template <class Model, class Exec, class T, class Device>
 T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const GridNodes<T, Device>& grid,
-      const GridGeom<T>& g, T dt) {
+      const GridGeom<T>& g, T dt, const typename Model::template Params<T>& mp) {
+  const auto plastic = p.plastic;
   const auto x = p.x;
   const auto v = p.v;
   const auto F = p.F;
@@ -42,7 +44,10 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
         Mat3<T> Fp;
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) Fp(a, b) = F(pi, a, b);
-        const Mat3<T> Fn = Model::project((identity3<T>() + dt * Cp) * Fp);
+        T state[kStateArray<Model>] = {};
+        for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
+        const Mat3<T> Fn = Model::project(mp, (identity3<T>() + dt * Cp) * Fp, state);
+        for (int k = 0; k < Model::state_slots; ++k) plastic(pi, k) = state[k];
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) {
             F(pi, a, b) = Fn(a, b);

@@ -6,17 +6,17 @@
 
 namespace splatsim::mpm {
 
+// Particles [begin, end) are all of material Model, with parameters mp.
 template <class Model, class Exec, class T, class Device, class Scatter>
 void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const Scatter& grid,
-         const GridGeom<T>& g, T dt) {
+         const GridGeom<T>& g, T dt, const typename Model::template Params<T>& mp) {
   const auto x = p.x;
   const auto v = p.v;
   const auto F = p.F;
   const auto C = p.C;
   const auto mass = p.mass;
   const auto vol0 = p.vol0;
-  const auto mu = p.mu;
-  const auto lambda = p.lambda;
+  const auto plastic = p.plastic;
   Kokkos::parallel_for(
       "splatsim::mpm::p2g", Kokkos::RangePolicy<Exec>(exec, begin, end), KOKKOS_LAMBDA(const int pi) {
         // A particle whose stencil would leave the grid (only possible for non-finite state,
@@ -33,7 +33,9 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
             Cp(a, b) = C(pi, a, b);
           }
         const T m = mass(pi);
-        const Mat3<T> tau = Model::kirchhoff(Fp, mu(pi), lambda(pi));
+        T state[kStateArray<Model>] = {};
+        for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
+        const Mat3<T> tau = Model::kirchhoff(mp, Fp, state);
         const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
         const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};
         auto acc = grid.access();

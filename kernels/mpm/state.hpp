@@ -1,6 +1,7 @@
 #pragma once
 // MLS-MPM state as plain aggregates of Views; the driver (src/solvers/mpm) owns them.
 #include "kernels/math/small_matrix.hpp"
+#include "kernels/mpm/materials/material.hpp"
 
 namespace splatsim::mpm {
 
@@ -12,8 +13,9 @@ struct Particles {
   Kokkos::View<T* [3][3], Device> C;     // APIC affine velocity (grad v), 1/s
   Kokkos::View<T*, Device> mass;         // kg
   Kokkos::View<T*, Device> vol0;         // rest volume V0, m^3
-  Kokkos::View<T*, Device> mu;           // Lame mu, Pa
-  Kokkos::View<T*, Device> lambda;       // Lame lambda, Pa
+  // Per-particle plastic state of the materials that have one (kernels/mpm/materials/): as many
+  // columns as the most any material present needs, zero columns (nothing allocated) when none.
+  Kokkos::View<T**, Device> plastic;
   Kokkos::View<int*, Device> object;     // index of the scene object the particle belongs to
   int size() const { return static_cast<int>(x.extent(0)); }
 };

@@ -9,6 +9,7 @@
 
 #include "assets/assets.hpp"
 #include "couplers/coupler.hpp"
+#include "scene/keys.hpp"
 #include "scene/scene.hpp"
 #include "solvers/solver.hpp"
 
@@ -22,6 +23,8 @@ struct CouplerInfo {
   std::string description;
   // Throws InputError when a solver lacks the face the coupler needs.
   std::function<std::unique_ptr<Coupler>(const Scene&, Solver& first, Solver& second)> create;
+  // Registers the coupler's scene keys, e.g. its [coupling.<mechanism>] table (scene/keys.hpp).
+  std::function<void(KeyRegistry&)> scene_keys;
 };
 
 class CouplerRegistry {

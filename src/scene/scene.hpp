@@ -3,8 +3,11 @@
 // Plan and the World. Every value is in SI units (m, s, kg, Pa); see docs/scene-format.md.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <typeinfo>
+#include <utility>
 #include <vector>
 
 #include "common/errors.hpp"
@@ -32,6 +35,29 @@ class SceneError : public InputError {
   std::string key_;
 };
 
+// An owner's parsed keys, type-erased so the Scene need not know the owner's types: immutable,
+// shared by copies of the Scene. The owner reads it back with get<T>() (null on a type mismatch).
+class Params {
+ public:
+  Params() = default;
+  template <class T>
+  static Params of(T value) {
+    Params p;
+    p.data_ = std::make_shared<const T>(std::move(value));
+    p.type_ = &typeid(T);
+    return p;
+  }
+  template <class T>
+  const T* get() const {
+    return type_ && *type_ == typeid(T) ? static_cast<const T*>(data_.get()) : nullptr;
+  }
+  explicit operator bool() const { return data_ != nullptr; }
+
+ private:
+  std::shared_ptr<const void> data_;
+  const std::type_info* type_ = nullptr;
+};
+
 enum class ShapeKind { Box, Sphere, Cylinder, Mesh, Plane, Capsule };
 
 struct Shape {
@@ -51,19 +77,6 @@ struct Shape {
   double volume() const;       // m^3
 };
 
-struct Material {
-  std::string model = "fixed_corotated";  // constitutive model name
-  double density = 1000;                  // kg/m^3
-  double youngs_modulus = 1e5;            // Pa
-  double poisson_ratio = 0.3;             // -
-  double mu() const { return youngs_modulus / (2 * (1 + poisson_ratio)); }
-  double lambda() const {
-    return youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio));
-  }
-  // P-wave speed sqrt((lambda + 2 mu) / rho), m/s: bounds the explicit time step.
-  double wave_speed() const;
-};
-
 // How a splat object's volume is filled with particles (SPEC 2).
 struct FillSpec {
   double threshold = 0.3;           // opacity-field threshold sigma_th: inside where d(x) > threshold
@@ -71,65 +84,10 @@ struct FillSpec {
   double ghost_spacing = 0;         // ghost particle spacing in units of mpm.cell_size; 0 = no ghosts
 };
 
-// A joint value named in the scene (joint name as in the robot file, value in rad or m).
-struct JointValue {
-  std::string joint;
-  double value = 0;
-  SourceLoc loc;
-};
-
-// PD targets (and motor controls) at a time; between keyframes both are linear in time.
-struct Keyframe {
-  double time = 0;  // s
-  std::vector<JointValue> q;     // joint -> target, rad / m
-  std::vector<JointValue> ctrl;  // MJCF motor actuator -> control (torque = gear x control)
-  SourceLoc loc;
-};
-
-// What a `solver = "rigid"` object adds to the common object keys (docs/scene-format.md).
-struct RigidObjectSpec {
-  std::string robot;              // URDF (.urdf) or MJCF (.xml) file, resolved; empty: a body from `shape`
-  SourceLoc robot_loc;
-  Vec3d position{0, 0, 0};        // robot base position, m
-  Vec3d rotation_deg{0, 0, 0};    // orientation (robot base or shape body), extrinsic x-y-z Euler, degrees
-  bool floating_base = false;     // URDF robots: a free joint at the root instead of a weld
-  bool fixed = false;             // shape bodies: welded to the world (a static obstacle)
-  Vec3d angular_velocity{0, 0, 0};  // rad/s, world frame (shape bodies and floating bases)
-  double friction = -1;           // Coulomb coefficient of its shapes; < 0: rigid.friction
-  double gaussian_spacing = 0.005;  // m: surfel Gaussians on its shapes in the 3DGS export; 0: none
-  std::vector<JointValue> initial;  // initial joint positions (rad / m); others: the file's reference
-  // PD controller (absent: joints are passive). Gains per joint or one value for every joint.
-  bool controlled = false;
-  double kp = 0, kd = 0;          // N m/rad and N m s/rad (slide joints: N/m, N s/m)
-  bool kp_set = false, kd_set = false;  // given in the scene (else the file's actuator gains, else 0)
-  std::vector<JointValue> joint_kp, joint_kd;
-  std::vector<Keyframe> keyframes;  // none: hold the initial configuration
-  bool gravity_compensation = false;  // add the gravity torque g(q) to the PD torque
-  SourceLoc controller_loc;
-};
-
-// [rigid]: settings of the articulated rigid-body solver (SPEC 5.1).
-struct RigidSettings {
-  std::string integrator = "implicit_fast";  // implicit_fast | semi_implicit_euler (the contact stepper's)
-  double dt = 0;                  // s; 0: simulation.max_dt caps the step
-  int iterations = 50;            // PGS sweeps per step (upper bound)
-  double tolerance = 1e-10;       // PGS stops when the largest impulse change is below this, N s
-  double friction = 0.5;          // Coulomb coefficient (default for every shape)
-  double restitution = 0;         // normal restitution coefficient in [0, 1]
-  std::string correction = "split_impulse";  // split_impulse | baumgarte | none
-  double erp = 0.2;               // fraction of penetration removed per step
-  double slop = 1e-4;             // m, penetration left alone
-  double margin = 0.005;          // m, contacts are generated for gaps below this
-  bool ground = true;             // a ground plane z = 0
-  bool self_collision = true;     // shapes of different links of one robot collide
-  SourceLoc loc;
-};
-
 struct ObjectSpec {
   std::string name;
   std::string solver = "mpm";
-  SourceLoc solver_loc;           // where `solver` was given (the Plan reports unknown solvers)
-  Material material;
+  SourceLoc solver_loc;           // where `solver` was given
   Shape shape;                    // for shape objects
   bool from_splat = false;        // true: the object is the splat's Gaussians inside `select`
   Selection select;
@@ -140,7 +98,7 @@ struct ObjectSpec {
   double opacity = 0.95;          // exported Gaussian opacity in (0, 1)
   double sample_spacing = 0.5;    // Poisson-disk minimum distance, in units of mpm.cell_size
   std::uint64_t seed = 1;         // sampler seed (same seed, same particles)
-  RigidObjectSpec rigid;          // solver = "rigid" only
+  Params params;                  // the solver's own keys (e.g. rigid_spec(o), mpm_spec(o) in its folder)
   SourceLoc loc;                  // where the [[object]] table starts
 };
 
@@ -159,10 +117,6 @@ struct Simulation {
   double max_dt = 1e-3;           // substep cap, s
   double cfl = 0.4;               // safety factor on the CFL and wave-speed limits
   Vec3d gravity{0, 0, -9.81};     // m/s^2
-};
-
-struct MpmSettings {
-  double cell_size = 0.02;        // grid spacing dx, m
 };
 
 struct OutputSpec {
@@ -192,8 +146,11 @@ struct Scene {
   std::string path;               // the scene file, as given
   Simulation sim;
   Domain domain;
-  MpmSettings mpm;
-  RigidSettings rigid;
+  // Tables owned by solvers and couplers ([mpm], [rigid], [coupling.<mechanism>]), by dotted
+  // path, each as its owner parsed it (defaults when the file omits it); see scene/keys.hpp.
+  std::vector<std::pair<std::string, Params>> tables;
+  const Params* table(const std::string& path) const;
+  void set_table(const std::string& path, Params p);
   OutputSpec output;
   SplatSpec splat;
   std::vector<ObjectSpec> objects;

@@ -1,5 +1,7 @@
 #include "solvers/registry.hpp"
 
+#include "couplers/registry.hpp"
+
 #include <stdexcept>
 
 namespace splatsim {
@@ -7,11 +9,29 @@ namespace splatsim {
 const SolverRegistry& SolverRegistry::builtin() {
   static const SolverRegistry registry = [] {
     SolverRegistry r;
+    // SPLATSIM_WITH_<NAME> (0 or 1) come from the CMake options of the top CMakeLists.txt.
+#if SPLATSIM_WITH_MPM
     register_mpm_solver(r);
+#endif
+#if SPLATSIM_WITH_RIGID
     register_rigid_solver(r);
+#endif
+    for (const NotBuiltSolver& s : solvers_not_built()) r.add_not_built(s);
     return r;
   }();
   return registry;
+}
+
+// The scene keys of every solver and coupler compiled into this build (KeyRegistry::builtin()
+// calls it): each registers its own through the scene_keys hook of its registry entry.
+void register_builtin_scene_keys(KeyRegistry& keys) {
+  for (const std::string& name : SolverRegistry::builtin().names()) {
+    const SolverInfo* s = SolverRegistry::builtin().find(name);
+    if (s->scene_keys) s->scene_keys(keys);
+  }
+  for (const CouplerInfo& c : CouplerRegistry::builtin().all())
+    if (c.scene_keys) c.scene_keys(keys);
+  for (const NotBuiltSolver& s : SolverRegistry::builtin().not_built()) keys.add_not_built(s);
 }
 
 void SolverRegistry::add(SolverInfo info) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "solvers/mpm/mpm_keys.hpp"
 #include "assets/sdf_bake.hpp"
 #include "geometry/sdf_factory.hpp"
 #include "kernels/mpm/diagnostics.hpp"
@@ -101,7 +102,7 @@ poisson_ratio = 0.3
     return e;
   }();
   EXPECT_NE(effects.find("sdf_colliders:1"), std::string::npos) << effects;
-  const double dx = s.scene.mpm.cell_size;
+  const double dx = mpm_settings(s.scene).cell_size;
   const double drop = 1000 * (4.0 / 3.0) * M_PI * std::pow(0.035, 3) * 9.81 * 0.13;  // m g h to the bottom
   double lowest = 1e30, widest = 0;
   for (int f = 1; f <= 50; ++f) {  // 2.5 s

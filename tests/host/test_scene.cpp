@@ -4,13 +4,16 @@
 #include <cmath>
 #include <string>
 
+#include "kernels/mpm/materials/fixed_corotated.hpp"
 #include "scene/scene.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 
 using namespace splatsim;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+using FC = mpm::FixedCorotated;
 
 std::string fixture(const std::string& name) {
   return std::string(SPLATSIM_SOURCE_DIR) + "/tests/host/data/bad_scenes/" + name + ".toml";
@@ -116,7 +119,7 @@ TEST(Scene, FullSceneParsesExactly) {
   EXPECT_EQ(s.domain.max, (Vec3d{1, 1, 2}));
   EXPECT_EQ(s.domain.boundary, WallKind::Friction);
   EXPECT_EQ(s.domain.friction, 0.3);
-  EXPECT_EQ(s.mpm.cell_size, 0.025);
+  EXPECT_EQ(mpm_settings(s).cell_size, 0.025);
   EXPECT_EQ(s.output.dir, "out/jelly");
   EXPECT_FALSE(s.output.ply);
   EXPECT_TRUE(s.output.hdf5);
@@ -138,15 +141,16 @@ TEST(Scene, FullSceneParsesExactly) {
   EXPECT_EQ(a.opacity, 0.5);
   EXPECT_EQ(a.sample_spacing, 0.75);
   EXPECT_EQ(a.seed, 7u);
-  EXPECT_EQ(a.material.model, "fixed_corotated");
-  EXPECT_EQ(a.material.density, 1000.0);
-  EXPECT_EQ(a.material.youngs_modulus, 1e5);
-  EXPECT_EQ(a.material.poisson_ratio, 0.3);
-  EXPECT_NEAR(a.material.mu(), 38461.538461538461, 1e-8);
-  EXPECT_NEAR(a.material.lambda(), 57692.307692307692, 1e-8);
-  EXPECT_NEAR(a.material.wave_speed(), 11.602387022306427, 1e-12);
-  EXPECT_NEAR(a.material.wave_speed(),
-              std::sqrt((a.material.lambda() + 2 * a.material.mu()) / a.material.density), 1e-12);
+  const MpmMaterialSpec& am = mpm_spec(a).material;
+  EXPECT_EQ(am.model, "fixed_corotated");
+  EXPECT_EQ(am.density, 1000.0);
+  EXPECT_EQ(am.value("youngs_modulus"), 1e5);
+  EXPECT_EQ(am.value("poisson_ratio"), 0.3);
+  const double amu = FC::lame_mu(1e5, 0.3), ala = FC::lame_lambda(1e5, 0.3);
+  EXPECT_NEAR(amu, 38461.538461538461, 1e-8);
+  EXPECT_NEAR(ala, 57692.307692307692, 1e-8);
+  EXPECT_NEAR(am.wave_speed(), 11.602387022306427, 1e-12);
+  EXPECT_NEAR(am.wave_speed(), std::sqrt((ala + 2 * amu) / am.density), 1e-12);
 
   // The second object: a cylinder along x, everything else defaulted.
   const ObjectSpec& b = s.objects[1];
@@ -163,11 +167,12 @@ TEST(Scene, FullSceneParsesExactly) {
   EXPECT_EQ(b.opacity, 0.95);
   EXPECT_EQ(b.sample_spacing, 0.5);
   EXPECT_EQ(b.seed, 1u);
-  EXPECT_EQ(b.material.model, "fixed_corotated");
-  EXPECT_EQ(b.material.density, 500.0);
-  EXPECT_NEAR(b.material.mu(), 800000.0, 1e-6);
-  EXPECT_NEAR(b.material.lambda(), 800000.0, 1e-6);
-  EXPECT_NEAR(b.material.wave_speed(), 69.2820323027551, 1e-10);
+  const MpmMaterialSpec& bm = mpm_spec(b).material;
+  EXPECT_EQ(bm.model, "fixed_corotated");
+  EXPECT_EQ(bm.density, 500.0);
+  EXPECT_NEAR(FC::lame_mu(bm.value("youngs_modulus"), bm.value("poisson_ratio")), 800000.0, 1e-6);
+  EXPECT_NEAR(FC::lame_lambda(bm.value("youngs_modulus"), bm.value("poisson_ratio")), 800000.0, 1e-6);
+  EXPECT_NEAR(bm.wave_speed(), 69.2820323027551, 1e-10);
 }
 
 TEST(Scene, DefaultsForOmittedTables) {
@@ -181,7 +186,7 @@ TEST(Scene, DefaultsForOmittedTables) {
   EXPECT_EQ(s.domain.max, (Vec3d{1, 1, 1}));
   EXPECT_EQ(s.domain.boundary, WallKind::Slip);
   EXPECT_EQ(s.domain.friction, 0.0);
-  EXPECT_EQ(s.mpm.cell_size, 0.02);
+  EXPECT_EQ(mpm_settings(s).cell_size, 0.02);
   EXPECT_EQ(s.output.dir, "");
   EXPECT_TRUE(s.output.ply);
   EXPECT_TRUE(s.output.hdf5);

@@ -7,6 +7,7 @@
 
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "kernels/mpm/diagnostics.hpp"
 #include "world/world.hpp"
@@ -114,8 +115,8 @@ TEST(World, UnstableCapIsSubsteppedToTheStableLimit) {
   // Stiff block: the wave-speed limit cfl dx / c is ~1.4e-4 s, the user cap 10x that.
   const std::string stiff = "youngs_modulus = 1e7\npoisson_ratio = 0.3\n";
   SceneRun r(scene_text("", "center = [0.3, 0.3, 0.2]", "slip", stiff));
-  const Material& mat = r.scene.objects[0].material;
-  const double stable = r.scene.sim.cfl * r.scene.mpm.cell_size / mat.wave_speed();
+  const MpmMaterialSpec& mat = mpm_spec(r.scene.objects[0]).material;
+  const double stable = r.scene.sim.cfl * mpm_settings(r.scene).cell_size / mat.wave_speed();
   r.scene.sim.max_dt = 10 * stable;
   r.world = std::make_unique<World>(r.scene, r.assets, r.plan);
   EXPECT_LE(r.world->next_dt(), stable * (1 + 1e-12));
@@ -196,12 +197,22 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
 }
 
 TEST(Plan, UnknownSolverIsABadInputAtItsKey) {
-  Scene scene = parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]\nsolver = \"sph\""), "test.toml");
+  // The parser rejects it (it has no keys registered for that solver) ...
+  try {
+    parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]\nsolver = \"sph\""), "test.toml");
+    FAIL();
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "object[0].solver");
+    EXPECT_GT(e.loc().line, 0);
+    EXPECT_NE(std::string(e.what()).find("unknown solver 'sph' (this build has: mpm, rigid)"), std::string::npos) << e.what();
+  }
+  // ... and so does the Plan, for a scene built in code.
+  Scene scene = parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]"), "test.toml");
+  scene.objects[0].solver = "sph";
   try {
     make_plan(scene, SolverRegistry::builtin());
     FAIL();
   } catch (const SceneError& e) {
     EXPECT_EQ(e.key(), "object[0].solver");
-    EXPECT_GT(e.loc().line, 0);
   }
 }

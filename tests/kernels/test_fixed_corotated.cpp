@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "kernels/mpm/fixed_corotated.hpp"
+#include "kernels/mpm/materials/fixed_corotated.hpp"
 #include "support/test_space.hpp"
 
 using namespace splatsim;
@@ -21,6 +21,8 @@ Mat3<double> rotation(double ax, double ay, double az, double angle) {
   return R;
 }
 const double kMu = 3.8e4, kLambda = 5.7e4;
+const FC::Params<double> kP{kMu, kLambda};
+const double* const kNoState = nullptr;  // elastic: no plastic state
 }  // namespace
 
 TEST(FixedCorotated, ZeroStressAndEnergyAtPureRotations) {
@@ -28,8 +30,8 @@ TEST(FixedCorotated, ZeroStressAndEnergyAtPureRotations) {
   std::uniform_real_distribution<double> uni(-1, 1);
   for (int i = 0; i < 200; ++i) {
     const Mat3<double> R = rotation(uni(rng), uni(rng), uni(rng) + 1e-3, 3.14159 * uni(rng));
-    EXPECT_LT(frobenius(FC::piola(R, kMu, kLambda)), 1e-9 * kMu);
-    EXPECT_LT(std::abs(FC::energy_density(R, kMu, kLambda)), 1e-20 * kMu + 1e-9);
+    EXPECT_LT(frobenius(FC::piola(kP, R)), 1e-9 * kMu);
+    EXPECT_LT(std::abs(FC::energy_density(kP, R, kNoState)), 1e-20 * kMu + 1e-9);
   }
 }
 
@@ -41,17 +43,17 @@ TEST(FixedCorotated, PiolaMatchesFiniteDifferenceOfEnergy) {
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) F(a, b) += uni(rng);
     if (trial % 5 == 0) F = diag3(1.0, 1.0, -1.0) * F;  // inverted element
-    const Mat3<double> P = FC::piola(F, kMu, kLambda);
+    const Mat3<double> P = FC::piola(kP, F);
     const double h = 1e-6;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) {
         Mat3<double> Fp = F, Fm = F;
         Fp(a, b) += h;
         Fm(a, b) -= h;
-        const double fd = (FC::energy_density(Fp, kMu, kLambda) - FC::energy_density(Fm, kMu, kLambda)) / (2 * h);
+        const double fd = (FC::energy_density(kP, Fp, kNoState) - FC::energy_density(kP, Fm, kNoState)) / (2 * h);
         EXPECT_NEAR(P(a, b), fd, 1e-5 * (kMu + kLambda)) << "trial " << trial << " entry " << a << b;
       }
-    const Mat3<double> tau = FC::kirchhoff(F, kMu, kLambda);
+    const Mat3<double> tau = FC::kirchhoff(kP, F, kNoState);
     EXPECT_LT(frobenius(tau - mul_abt(P, F)), 1e-9 * (kMu + kLambda));
   }
 }
@@ -66,7 +68,7 @@ TEST(FixedCorotated, StressIsFiniteForDegenerateAndInvertedOnDevice) {
         if (i == 1) F(2, 2) = 0;                        // flattened
         if (i == 2) F(2, 2) = -0.5;                     // inverted
         if (i == 3) { F(0, 1) = 1e8; }                  // huge shear
-        const Mat3<double> P = FC::piola(F, 1.0, 1.0);
+        const Mat3<double> P = FC::piola(FC::Params<double>{1.0, 1.0}, F);
         double s = 0;
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) s += P(a, b);
@@ -75,5 +77,5 @@ TEST(FixedCorotated, StressIsFiniteForDegenerateAndInvertedOnDevice) {
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   for (int i = 0; i < n; ++i) EXPECT_EQ(h(i), 1.0) << "case " << i;
   // The collapsed element pushes back: Psi(0) = 3 mu + lambda/2 > 0 and P(0) points to expansion.
-  EXPECT_NEAR(FC::energy_density(zero3<double>(), kMu, kLambda), 3 * kMu + 0.5 * kLambda, 1e-6);
+  EXPECT_NEAR(FC::energy_density(kP, zero3<double>(), kNoState), 3 * kMu + 0.5 * kLambda, 1e-6);
 }

@@ -4,7 +4,7 @@
 
 #include <random>
 
-#include "kernels/mpm/fixed_corotated.hpp"
+#include "kernels/mpm/materials/fixed_corotated.hpp"
 #include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/grid_update.hpp"
 #include "kernels/mpm/p2g.hpp"
@@ -34,6 +34,8 @@ mpm::GridGeom<double> geometry(int cells, double dx) {
   return g;
 }
 
+const mpm::FixedCorotated::Params<double> kElastic{1e3, 2e3};  // mu, lambda: Pa
+
 P make_particles(int n) {
   P p;
   p.x = decltype(p.x)("x", n);
@@ -42,8 +44,6 @@ P make_particles(int n) {
   p.C = decltype(p.C)("C", n);
   p.mass = decltype(p.mass)("m", n);
   p.vol0 = decltype(p.vol0)("V0", n);
-  p.mu = decltype(p.mu)("mu", n);
-  p.lambda = decltype(p.lambda)("lambda", n);
   p.object = decltype(p.object)("obj", n);
   return p;
 }
@@ -57,8 +57,6 @@ void fill(P& p, bool rigid_rotation, std::uint32_t seed) {
   auto hC = Kokkos::create_mirror_view(p.C);
   auto hm = Kokkos::create_mirror_view(p.mass);
   auto hV = Kokkos::create_mirror_view(p.vol0);
-  auto hmu = Kokkos::create_mirror_view(p.mu);
-  auto hla = Kokkos::create_mirror_view(p.lambda);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(-1, 1);
   const double w[3] = {0.3, -1.1, 0.7};
@@ -79,8 +77,6 @@ void fill(P& p, bool rigid_rotation, std::uint32_t seed) {
     }
     hm(i) = 0.5 + 0.5 * (uni(rng) + 1);
     hV(i) = 1e-4;
-    hmu(i) = 1e3;
-    hla(i) = 2e3;
   }
   Kokkos::deep_copy(p.x, hx);
   Kokkos::deep_copy(p.v, hv);
@@ -88,8 +84,6 @@ void fill(P& p, bool rigid_rotation, std::uint32_t seed) {
   Kokkos::deep_copy(p.C, hC);
   Kokkos::deep_copy(p.mass, hm);
   Kokkos::deep_copy(p.vol0, hV);
-  Kokkos::deep_copy(p.mu, hmu);
-  Kokkos::deep_copy(p.lambda, hla);
 }
 
 // Angular momentum about the origin: particles carry sum m x x v plus the APIC spin term
@@ -118,7 +112,7 @@ TEST(Transfer, P2GConservesMassAndMomentumToRoundOff) {
   G grid("grid", static_cast<size_t>(g.nodes()));
   Scatter sv(grid);
   sv.reset();
-  mpm::p2g<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, sv, g, 1e-4);
+  mpm::p2g<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, sv, g, 1e-4, kElastic);
   ksv::contribute(grid, sv);
   auto hg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), grid);
   auto hm = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.mass);
@@ -153,7 +147,7 @@ TEST(Transfer, ApicRigidRotationKeepsAngularMomentumAndVelocityField) {
   G grid("grid", static_cast<size_t>(g.nodes()));
   Scatter sv(grid);
   sv.reset();
-  mpm::p2g<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, sv, g, 1e-4);  // F = I: no stress
+  mpm::p2g<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, sv, g, 1e-4, kElastic);  // F = I: no stress
   ksv::contribute(grid, sv);
   mpm::grid_update(TestExecSpace(), grid, g, 1e-4, vec3(0.0, 0.0, 0.0));  // far from walls, no gravity
 
@@ -174,7 +168,7 @@ TEST(Transfer, ApicRigidRotationKeepsAngularMomentumAndVelocityField) {
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(Lg[a], L0[a], 1e-11 * scale) << "grid axis " << a;
 
   // G2P with dt = 0 returns the same velocities and C exactly (affine fields are reproduced).
-  mpm::g2p<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, grid, g, 0.0);
+  mpm::g2p<mpm::FixedCorotated>(TestExecSpace(), 0, p.size(), p, grid, g, 0.0, kElastic);
   auto v_after = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.v);
   auto C_after = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.C);
   double max_dv = 0, max_dC = 0;

@@ -100,8 +100,6 @@ nlohmann::json SdfImpulseCoupler::counters() const {
           {"softness_m", double(params_.softness)}};
 }
 
-SdfImpulseSettings sdf_impulse_settings(const Scene&) { return SdfImpulseSettings{}; }
-
 void register_sdf_impulse_coupler(CouplerRegistry& registry) {
   CouplerInfo info;
   info.mechanism = "sdf_impulse";
@@ -116,6 +114,7 @@ void register_sdf_impulse_coupler(CouplerRegistry& registry) {
     if (!grid || !bodies) throw InputError("sdf_impulse coupler: the mpm solver has no grid face or rigid no body face");
     return std::make_unique<SdfImpulseCoupler>(sdf_impulse_settings(scene), rigid_settings(scene).friction, *grid, *bodies);
   };
+  info.scene_keys = register_sdf_impulse_keys;
   registry.add(std::move(info));
 }
 

@@ -7,6 +7,7 @@
 
 #include "couplers/coupler.hpp"
 #include "kernels/coupling/sdf_impulse.hpp"
+#include "scene/keys.hpp"
 #include "scene/scene.hpp"
 #include "solvers/faces.hpp"
 
@@ -42,6 +43,8 @@ class SdfImpulseCoupler final : public Coupler {
 };
 
 // Settings from the scene (defaults until the scene has a [coupling.sdf_impulse] table).
+// [coupling.sdf_impulse] (defaults when the scene has none); sdf_impulse_keys.cpp.
 SdfImpulseSettings sdf_impulse_settings(const Scene& scene);
+void register_sdf_impulse_keys(KeyRegistry& keys);
 
 }  // namespace splatsim

@@ -8,13 +8,14 @@
 #include "backends/exec_space.hpp"
 #include "sampling/poisson_disk.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "splat/fill.hpp"
 
 namespace splatsim {
 
 namespace {
 void sort_into_cells(std::vector<Vec3d>& pts, const Scene& scene) {
-  const double dx = scene.mpm.cell_size;
+  const double dx = mpm_settings(scene).cell_size;
   long n[3];
   for (int a = 0; a < 3; ++a) n[a] = static_cast<long>(std::ceil((scene.domain.max[a] - scene.domain.min[a]) / dx)) + 1;
   auto key = [&](const Vec3d& q) {
@@ -40,7 +41,7 @@ MpmObjectInit sample_shape(const Scene& scene, int id) {
   const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
   const Shape& s = o.shape;
   const Aabb box = s.bounds();
-  const double r = o.sample_spacing * scene.mpm.cell_size;
+  const double r = o.sample_spacing * mpm_settings(scene).cell_size;
   MpmObjectInit init;
   init.scene_index = id;
   switch (s.kind) {
@@ -60,7 +61,7 @@ MpmObjectInit sample_shape(const Scene& scene, int id) {
   }
   if (init.particles.empty())
     throw InputError("object '" + o.name + "' is too small for mpm.cell_size = " +
-                     std::to_string(scene.mpm.cell_size) + " m: no particle fits inside it");
+                     std::to_string(mpm_settings(scene).cell_size) + " m: no particle fits inside it");
   init.particle_volume = s.volume() / static_cast<double>(init.particles.size());
   return init;
 }
@@ -111,7 +112,7 @@ struct SdfInside {
 MpmObjectInit sample_mesh(const Scene& scene, const Assets& assets, int id) {
   const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
   const LoadedMesh& mesh = *assets.object_meshes[static_cast<size_t>(id)];
-  const double dx = scene.mpm.cell_size;
+  const double dx = mpm_settings(scene).cell_size;
   const SdfInside inside{make_shape_sdf(o.shape, &mesh, 0, 0.5 * dx)};
   const Aabb box = mesh_bounds(mesh.mesh);
   MpmObjectInit init;
@@ -139,7 +140,7 @@ MpmObjectInit sample_mesh(const Scene& scene, const Assets& assets, int id) {
 // ghosts); its Gaussians become tracers driven by the simulation.
 MpmObjectInit fill_splat_object(const Scene& scene, const Assets& assets, int id) {
   const ObjectSpec& o = scene.objects[static_cast<size_t>(id)];
-  const double dx = scene.mpm.cell_size;
+  const double dx = mpm_settings(scene).cell_size;
   FillOptions opt;
   opt.cell_size = dx;
   opt.threshold = o.fill.threshold;

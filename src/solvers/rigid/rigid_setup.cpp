@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <unordered_set>
 
 #include <Eigen/Eigenvalues>
@@ -12,6 +13,7 @@
 #include "rigid/mass_properties.hpp"
 #include "rigid/mjcf_loader.hpp"
 #include "rigid/urdf_loader.hpp"
+#include "solvers/mpm/mpm_keys.hpp"
 #include "splat/fill.hpp"
 #include "splat/selection.hpp"
 
@@ -33,41 +35,42 @@ void quat_from_euler_deg(const Vec3d& deg, double* q) {
 }
 
 ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::vector<std::string>& warnings) {
-  const std::string ext = std::filesystem::path(o.rigid.robot).extension().string();
+  const std::string ext = std::filesystem::path(rigid_spec(o).robot).extension().string();
   try {
     if (ext == ".urdf" || ext == ".URDF") {
       rigid::UrdfLoadOptions opt;
-      opt.floating_base = o.rigid.floating_base;
-      rigid::UrdfLoadResult r = rigid::load_urdf(o.rigid.robot, opt);
+      opt.floating_base = rigid_spec(o).floating_base;
+      opt.visual_shapes = true;  // drawn as the robot looks (surface_gaussians.hpp), never collided
+      rigid::UrdfLoadResult r = rigid::load_urdf(rigid_spec(o).robot, opt);
       if (!r.unsupported.empty()) {
         std::string list;
         for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
-        warnings.push_back(o.rigid.robot + ": skipped URDF elements: " + list);
+        warnings.push_back(rigid_spec(o).robot + ": skipped URDF elements: " + list);
       }
       if (!r.inferred_inertia.empty()) {
         std::string list;
         for (const std::string& u : r.inferred_inertia) list += (list.empty() ? "" : ", ") + u;
-        warnings.push_back(o.rigid.robot + ": no <inertial>, mass from collision geometry at 1000 kg/m^3: " + list);
+        warnings.push_back(rigid_spec(o).robot + ": no <inertial>, mass from collision geometry at 1000 kg/m^3: " + list);
       }
       return std::move(r.model);
     }
     if (ext == ".xml" || ext == ".mjcf" || ext == ".XML") {
-      if (o.rigid.floating_base)
+      if (rigid_spec(o).floating_base)
         throw InputError("floating_base is for URDF robots (an MJCF file gives its root a <freejoint>)");
-      rigid::MjcfLoadResult r = rigid::load_mjcf(o.rigid.robot);
+      rigid::MjcfLoadResult r = rigid::load_mjcf(rigid_spec(o).robot);
       if (!r.unsupported.empty()) {
         std::string list;
         for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
-        warnings.push_back(o.rigid.robot + ": skipped MJCF elements: " + list);
+        warnings.push_back(rigid_spec(o).robot + ": skipped MJCF elements: " + list);
       }
       return std::move(r.model);
     }
   } catch (const SceneError&) {
     throw;
   } catch (const InputError& e) {
-    throw SceneError(o.rigid.robot_loc, key + ".robot", e.what());
+    throw SceneError(rigid_spec(o).robot_loc, key + ".robot", e.what());
   }
-  throw SceneError(o.rigid.robot_loc, key + ".robot",
+  throw SceneError(rigid_spec(o).robot_loc, key + ".robot",
                    "unknown robot file type \"" + ext + "\" (expected .urdf or an MJCF .xml)");
 }
 
@@ -95,14 +98,14 @@ ArticulationModel shape_body(const ObjectSpec& o, const LoadedMesh* mesh, const 
   rigid::Link L;
   L.parent = -1;
   L.body = 1;
-  L.type = o.rigid.fixed ? JointType::Fixed : JointType::Free;
+  L.type = rigid_spec(o).fixed ? JointType::Fixed : JointType::Free;
   rigid::CollisionShape s;
   s.link = 0;
-  s.friction = o.rigid.friction;
-  const double rho = o.material.density;
+  s.friction = rigid_spec(o).friction;
+  const double rho = rigid_spec(o).density;
   const Shape& sh = o.shape;
   at.pos = V3{{sh.center[0], sh.center[1], sh.center[2]}};
-  quat_from_euler_deg(o.rigid.rotation_deg, at.quat);
+  quat_from_euler_deg(rigid_spec(o).rotation_deg, at.quat);
   switch (sh.kind) {
     case ShapeKind::Box: {
       const V3 h{{0.5 * sh.size[0], 0.5 * sh.size[1], 0.5 * sh.size[2]}};
@@ -207,7 +210,7 @@ rigid::ShapeMesh splat_surface(const FillResult& f, const std::string& name) {
 ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, rigid::Placement& at, RigidObjectInit& init) {
   const ObjectSpec& o = scene.objects[static_cast<std::size_t>(id)];
   FillOptions opt;
-  opt.cell_size = scene.mpm.cell_size;
+  opt.cell_size = mpm_settings(scene).cell_size;
   opt.threshold = o.fill.threshold;
   opt.spacing_cells = o.sample_spacing;
   opt.seed = o.seed;
@@ -217,7 +220,7 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
     throw SceneError(o.select_loc, "object[" + std::to_string(id) + "].fill.threshold",
                      "the selected Gaussians enclose " + std::to_string(f.real_count) +
                          " particle(s) at mpm.cell_size: too few for a rigid body; lower the threshold or the cell size");
-  const double mp = o.material.density * f.volume / static_cast<double>(f.real_count);
+  const double mp = rigid_spec(o).density * f.volume / static_cast<double>(f.real_count);
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (std::size_t p = 0; p < f.real_count; ++p) c += Eigen::Vector3d(f.positions[p][0], f.positions[p][1], f.positions[p][2]);
   c /= static_cast<double>(f.real_count);
@@ -234,7 +237,7 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
   rigid::Link L;
   L.parent = -1;
   L.body = 1;
-  L.type = o.rigid.fixed ? JointType::Fixed : JointType::Free;
+  L.type = rigid_spec(o).fixed ? JointType::Fixed : JointType::Free;
   L.mass = mp * static_cast<double>(f.real_count);
   for (int k = 0; k < 3; ++k) L.inertia(k, k) = eig.eigenvalues()[k];
   for (int i = 0; i < 3; ++i) {
@@ -248,7 +251,7 @@ ArticulationModel splat_body(const Scene& scene, const Assets& assets, int id, r
   s.type = rigid::ShapeType::Mesh;
   s.link = 0;
   s.mesh = 0;
-  s.friction = o.rigid.friction;
+  s.friction = rigid_spec(o).friction;
   const M3 Rt = transpose(init.R0);
   rigid::mat_to_quat(Rt, s.quat);
   s.pos = -1.0 * (Rt * init.c0);
@@ -283,12 +286,21 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
     init.scene_index = id;
     rigid::Placement at;
     ArticulationModel part;
-    if (!o.rigid.robot.empty()) {
+    if (!rigid_spec(o).robot.empty()) {
       part = load_robot(o, key, s.warnings);
-      at.pos = V3{{o.rigid.position[0], o.rigid.position[1], o.rigid.position[2]}};
-      quat_from_euler_deg(o.rigid.rotation_deg, at.quat);
-      if (o.rigid.friction >= 0)
-        for (rigid::CollisionShape& c : part.shapes) c.friction = o.rigid.friction;
+      at.pos = V3{{rigid_spec(o).position[0], rigid_spec(o).position[1], rigid_spec(o).position[2]}};
+      quat_from_euler_deg(rigid_spec(o).rotation_deg, at.quat);
+      if (rigid_spec(o).friction >= 0)
+        for (rigid::CollisionShape& c : part.shapes) c.friction = rigid_spec(o).friction;
+      // A collision mesh that could not be read stops the run here, at the object's key (the
+      // contact stepper would reject it later, without one), so `plan` reports it too.
+      for (const rigid::CollisionShape& c : part.shapes)
+        if (c.type == rigid::ShapeType::Mesh && rigid::shape_collides(c) &&
+            (part.meshes[static_cast<std::size_t>(c.mesh)].vertices.empty() ||
+             part.meshes[static_cast<std::size_t>(c.mesh)].triangles.empty()))
+          throw SceneError(rigid_spec(o).robot_loc, key + ".robot",
+                           rigid_spec(o).robot + ": collision mesh " + part.meshes[static_cast<std::size_t>(c.mesh)].file +
+                               " has no triangles (missing or unreadable)");
     } else if (o.from_splat) {
       part = splat_body(scene, assets, id, at, init);
     } else {
@@ -303,7 +315,7 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
     init.range = rigid::append_articulation(s.model, part, at, o.name);
     s.objects.push_back(std::move(init));
   }
-  s.model.timestep = scene.rigid.dt > 0 ? scene.rigid.dt : scene.sim.max_dt;
+  s.model.timestep = rigid_settings(scene).dt > 0 ? rigid_settings(scene).dt : scene.sim.max_dt;
   s.qpos = s.model.qpos0;
   s.qvel.assign(static_cast<std::size_t>(s.model.nv), 0.0);
   s.pd.assign(static_cast<std::size_t>(s.model.nv), rigid::PdController{});
@@ -312,9 +324,22 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
     const ObjectSpec& o = scene.objects[static_cast<std::size_t>(init.scene_index)];
     const std::string key = "object[" + std::to_string(init.scene_index) + "]";
     const rigid::ArticulationRange& r = init.range;
-    for (const JointValue& j : o.rigid.initial) {
+    for (const JointValue& j : rigid_spec(o).initial) {
       const rigid::Link& L = s.model.links[find_joint(s.model, r, j, key + ".initial." + j.joint)];
       s.qpos[L.qadr] = j.value;
+    }
+    // A start outside a joint's limits is allowed (the limit rows push it back in over the first
+    // steps) but rarely meant: often a file's reference pose q = 0 violates its ranges.
+    for (int i = r.link_begin; i < r.link_end; ++i) {
+      const rigid::Link& L = s.model.links[i];
+      if (!L.limited || (L.type != JointType::Hinge && L.type != JointType::Slide)) continue;
+      const double q = s.qpos[L.qadr];
+      if (q >= L.range[0] && q <= L.range[1]) continue;
+      std::ostringstream w;
+      w << key << " (\"" << o.name << "\"): joint \"" << s.model.link_names[i].substr(r.name.size() + 1)
+        << "\" starts at " << q << (L.type == JointType::Hinge ? " rad" : " m") << ", outside its limits [" << L.range[0]
+        << ", " << L.range[1] << "] (give it a value inside them under [object.initial])";
+      s.warnings.push_back(w.str());
     }
     // Initial velocity of free roots (shape bodies, floating bases): linear in the world,
     // angular in the body frame.
@@ -322,14 +347,14 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
       const rigid::Link& L = s.model.links[i];
       if (L.type != JointType::Free) continue;
       const M3 R = rigid::quat_to_mat(s.qpos.data() + L.qadr + 3);
-      const V3 w = rigid::mtv(R, V3{{o.rigid.angular_velocity[0], o.rigid.angular_velocity[1], o.rigid.angular_velocity[2]}});
+      const V3 w = rigid::mtv(R, V3{{rigid_spec(o).angular_velocity[0], rigid_spec(o).angular_velocity[1], rigid_spec(o).angular_velocity[2]}});
       for (int k = 0; k < 3; ++k) {
         s.qvel[L.dadr + k] = o.velocity[k];
         s.qvel[L.dadr + 3 + k] = w[k];
       }
     }
-    if (!o.rigid.controlled) continue;
-    init.gravity_compensation = o.rigid.gravity_compensation;
+    if (!rigid_spec(o).controlled) continue;
+    init.gravity_compensation = rigid_spec(o).gravity_compensation;
     // Every hinge/slide joint of the robot is driven. Gains: the scene's common value, else the
     // file's position/velocity actuators (kp g^2, kv g^2), else 0; per-joint values override.
     for (int i = r.link_begin; i < r.link_end; ++i) {
@@ -337,29 +362,29 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
       if (L.type != JointType::Hinge && L.type != JointType::Slide) continue;
       init.controlled_dofs.push_back(L.dadr);
       rigid::PdController& pd = s.pd[L.dadr];
-      pd.kp = o.rigid.kp;
-      pd.kd = o.rigid.kd;
+      pd.kp = rigid_spec(o).kp;
+      pd.kd = rigid_spec(o).kd;
       pd.q_target = s.qpos[L.qadr];
     }
     for (std::size_t a = 0; a < s.model.actuators.size(); ++a) {
       const rigid::Actuator& act = s.model.actuators[a];
       if (act.link < r.link_begin || act.link >= r.link_end) continue;
       rigid::PdController& pd = s.pd[s.model.links[act.link].dadr];
-      if (act.type == rigid::ActuatorType::Position && !o.rigid.kp_set) pd.kp += act.kp * act.gear * act.gear;
-      if (act.type == rigid::ActuatorType::Velocity && !o.rigid.kd_set) pd.kd += act.kv * act.gear * act.gear;
+      if (act.type == rigid::ActuatorType::Position && !rigid_spec(o).kp_set) pd.kp += act.kp * act.gear * act.gear;
+      if (act.type == rigid::ActuatorType::Velocity && !rigid_spec(o).kd_set) pd.kd += act.kv * act.gear * act.gear;
       if (act.type == rigid::ActuatorType::Motor) init.motors.push_back(static_cast<int>(a));
     }
-    for (const JointValue& j : o.rigid.joint_kp)
+    for (const JointValue& j : rigid_spec(o).joint_kp)
       s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kp." + j.joint)].dadr].kp = j.value;
-    for (const JointValue& j : o.rigid.joint_kd)
+    for (const JointValue& j : rigid_spec(o).joint_kd)
       s.pd[s.model.links[find_joint(s.model, r, j, key + ".controller.kd." + j.joint)].dadr].kd = j.value;
-    if (o.rigid.keyframes.empty()) continue;
+    if (rigid_spec(o).keyframes.empty()) continue;
     std::vector<double> times, current, controls(init.motors.size(), 0.0);
     std::vector<std::vector<double>> targets, control_table;
     for (int d : init.controlled_dofs) current.push_back(s.pd[d].q_target);
     bool any_ctrl = false;
-    for (std::size_t k = 0; k < o.rigid.keyframes.size(); ++k) {
-      const Keyframe& f = o.rigid.keyframes[k];
+    for (std::size_t k = 0; k < rigid_spec(o).keyframes.size(); ++k) {
+      const Keyframe& f = rigid_spec(o).keyframes[k];
       const std::string kk = key + ".controller.keyframe[" + std::to_string(k) + "]";
       for (const JointValue& j : f.q) {  // joints a keyframe does not name keep their last target
         const int d = s.model.links[find_joint(s.model, r, j, kk + ".q." + j.joint)].dadr;
@@ -390,11 +415,15 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
   const std::vector<rigid::LinkState> st = rigid::forward_kinematics(s.model, s.qpos);
   for (const RigidObjectInit& init : s.objects) {
     const ObjectSpec& o = scene.objects[static_cast<std::size_t>(init.scene_index)];
-    if (o.from_splat || o.rigid.gaussian_spacing <= 0) continue;
-    append_surface_gaussians(s.model, st, init.range.shape_begin, init.range.shape_end, o.rigid.gaussian_spacing, o.color,
+    if (o.from_splat || rigid_spec(o).gaussian_spacing <= 0) continue;
+    append_surface_gaussians(s.model, st, init.range.shape_begin, init.range.shape_end, rigid_spec(o).gaussian_spacing, o.color,
                              o.opacity, static_cast<std::uint64_t>(init.scene_index) + 1, s.surfels);
   }
   return s;
+}
+
+std::vector<std::string> validate_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids) {
+  return prepare_rigid_objects(scene, assets, ids).warnings;
 }
 
 }  // namespace splatsim

@@ -11,6 +11,7 @@
 #include "rigid/integrator.hpp"
 #include "rigid/pd_schedule.hpp"
 #include "scene/scene.hpp"
+#include "solvers/rigid/rigid_keys.hpp"
 #include "solvers/rigid/surface_gaussians.hpp"
 
 namespace splatsim {
@@ -40,5 +41,10 @@ struct RigidSetup {
 };
 
 RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids);
+
+// What `splatsim plan` checks (SolverInfo::validate): prepare_rigid_objects, which loads every
+// robot file and checks every key and collision mesh a run checks, without baking SDFs or
+// building a solver. Returns the warnings the solver would print.
+std::vector<std::string> validate_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids);
 
 }  // namespace splatsim

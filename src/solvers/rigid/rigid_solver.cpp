@@ -76,7 +76,7 @@ RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup se
       dt_cap_(rigid_settings(scene).dt),
       q_checked_(qpos_) {  // check() bounds each substep's change from the start
   for (const RigidObjectInit& o : objects_) object_names_.push_back(o.range.name);
-  stepper_ = std::make_unique<rigid::ContactStepper>(model_, contact_params(scene.rigid));
+  stepper_ = std::make_unique<rigid::ContactStepper>(model_, contact_params(rigid_settings(scene)));
   stepper_->integrator = integrator_of(rigid_settings(scene).integrator);
   stepper_->pd = std::move(setup.pd);
   stepper_->statics = collider_statics(scene, assets);
