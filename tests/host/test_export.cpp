@@ -60,13 +60,15 @@ TEST(Export, GaussiansCarryDeformedCovarianceColourAndOpacity) {
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mpm->particles().x);
   auto hF = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mpm->particles().F);
   auto hV = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mpm->particles().vol0);
+  const std::vector<int> at = mpm->export_order();  // Gaussian p is the particle created p-th (re-sorts move it)
   double worst = 0, max_strain = 0;
   for (size_t p = 0; p < c.count; ++p) {
+    const size_t i = static_cast<size_t>(at[p]);
     Mat3<double> F;
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) F(a, b) = hF(p, a, b);
+      for (int b = 0; b < 3; ++b) F(a, b) = hF(i, a, b);
     max_strain = std::max(max_strain, frobenius(F - identity3<double>()));
-    const double s0 = std::cbrt(3 * hV(p) / (4 * M_PI));
+    const double s0 = std::cbrt(3 * hV(i) / (4 * M_PI));
     const Mat3<double> expect = (s0 * s0) * mul_abt(F, F);
     const Quat<double> q{c.rot[p * 4], c.rot[p * 4 + 1], c.rot[p * 4 + 2], c.rot[p * 4 + 3]};
     const Mat3<double> R = quat_to_matrix(q);
@@ -74,7 +76,7 @@ TEST(Export, GaussiansCarryDeformedCovarianceColourAndOpacity) {
                                   std::exp(2.0 * c.scale[p * 3 + 2]));
     const Mat3<double> got = R * S2 * transpose(R);
     worst = std::max(worst, frobenius(got - expect) / frobenius(expect));
-    for (int a = 0; a < 3; ++a) ASSERT_EQ(c.xyz[p * 3 + a], static_cast<float>(hx(p, a)));
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(c.xyz[p * 3 + a], static_cast<float>(hx(i, a)));
     EXPECT_NEAR(0.5 + kShC0 * c.f_dc[p * 3 + 2], 0.9, 1e-6);
     EXPECT_NEAR(1 / (1 + std::exp(-c.opacity[p])), 0.8, 1e-6);
   }
