@@ -1,9 +1,11 @@
 #include "assets/sdf_cache.hpp"
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <vector>
 
@@ -128,7 +130,13 @@ std::uint64_t sdf_cache_key(const TriMesh& mesh, const SdfBakeOptions& o) {
   return f.h;
 }
 
-SdfBake bake_sdf_cached(const TriMesh& mesh, const SdfBakeOptions& options, bool* cached) {
+namespace {
+std::ostream* g_bake_progress = nullptr;
+}  // namespace
+
+void set_sdf_bake_progress(std::ostream* out) { g_bake_progress = out; }
+
+SdfBake bake_sdf_cached(const TriMesh& mesh, const SdfBakeOptions& options, bool* cached, const std::string& label) {
   const std::uint64_t key = sdf_cache_key(mesh, options);
   const std::string path = path_for(key);
   SdfBake b;
@@ -137,7 +145,18 @@ SdfBake bake_sdf_cached(const TriMesh& mesh, const SdfBakeOptions& options, bool
     return b;
   }
   if (cached) *cached = false;
-  b = bake_sdf(mesh, options);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (g_bake_progress) *g_bake_progress << "splatsim: baking SDF for " << label << " (" << mesh.faces.size() << " triangles) ..." << std::flush;
+  try {
+    b = bake_sdf(mesh, options);
+  } catch (...) {
+    if (g_bake_progress) *g_bake_progress << std::endl;  // end the progress line before the error
+    throw;
+  }
+  if (g_bake_progress)
+    *g_bake_progress << " " << std::fixed << std::setprecision(1)
+                     << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s"
+                     << std::defaultfloat << std::endl;
   if (!path.empty()) store(path, key, b);
   return b;
 }

@@ -12,6 +12,7 @@
 #include "assets/mesh_info.hpp"
 #include "rigid/robot_info.hpp"
 #include "assets/assets.hpp"
+#include "assets/sdf_cache.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
 #include "world/run.hpp"
@@ -21,6 +22,7 @@ using namespace splatsim;
 namespace {
 int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quiet) {
   const Scene scene = load_scene(scene_path);
+  set_sdf_bake_progress(quiet ? nullptr : &std::cerr);  // first runs bake collision SDFs for seconds
   RunOptions opt;
   opt.out_dir = out_dir;
   opt.progress = quiet ? nullptr : &std::cout;
@@ -39,6 +41,13 @@ int cmd_plan(const std::string& scene_path, bool json) {
   const Assets assets = load_assets(scene);
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
+  // Everything `run` checks before simulating: each planned solver prepares its inputs (robot
+  // files, joints, fills) and discards them; bad input exits 2 here as it would there.
+  for (const SolverPlan& sp : plan.solvers) {
+    const SolverInfo* info = SolverRegistry::builtin().find(sp.solver);
+    if (info && info->validate)
+      for (const std::string& w : info->validate(scene, assets, sp.objects)) std::cerr << "splatsim: warning: " << w << "\n";
+  }
   if (json)
     std::cout << plan_json(scene, plan, &assets).dump(2) << "\n";
   else

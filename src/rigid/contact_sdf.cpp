@@ -1,5 +1,6 @@
 #include "rigid/contact_sdf.hpp"
 
+#include <algorithm>
 #include <cstdint>
 
 #include "assets/sdf_cache.hpp"
@@ -40,21 +41,35 @@ void copy_grid_to_mesh(const geometry::SdfGrid<Device>& grid, ShapeMesh& mesh) {
   mesh.sdf_dx = grid.dx;
 }
 
-void bake_shape_meshes(ArticulationModel& m, const SdfBakeOptions& options) {
-  for (ShapeMesh& mesh : m.meshes) {
-    if (!mesh.sdf.empty()) continue;
+void bake_shape_meshes(ArticulationModel& m, const std::vector<CollisionShape>& shapes, const SdfBakeOptions& options) {
+  std::vector<char> needed(m.meshes.size(), 0);
+  for (const CollisionShape& c : shapes)
+    if (c.type == ShapeType::Mesh && shape_collides(c) && c.mesh >= 0 && c.mesh < static_cast<int>(m.meshes.size()))
+      needed[static_cast<std::size_t>(c.mesh)] = !m.meshes[static_cast<std::size_t>(c.mesh)].sdf.empty() ? 0 : 1;
+  const int total = static_cast<int>(std::count(needed.begin(), needed.end(), 1));
+  int k = 0;
+  for (std::size_t i = 0; i < m.meshes.size(); ++i) {
+    if (!needed[i]) continue;
+    ShapeMesh& mesh = m.meshes[i];
+    ++k;
     if (mesh.triangles.empty() || mesh.vertices.empty())
       throw InputError(mesh.file + ": collision mesh has no triangles (cannot bake its SDF)");
     SdfBakeOptions o = options;
+    const TriMesh t = to_trimesh(mesh);
     if (o.band < 0 && o.dx <= 0) {
-      const Aabb b = mesh_bounds(to_trimesh(mesh));
+      const Aabb b = mesh_bounds(t);
       double ext = 0;
       for (int a = 0; a < 3; ++a) ext = std::max(ext, b.hi[a] - b.lo[a]);
       o.band = 8 * ext / o.resolution;
     }
-    const SdfBake bake = bake_sdf_cached(to_trimesh(mesh), o);
+    const SdfBake bake = bake_sdf_cached(t, o, nullptr, mesh.file + " (" + std::to_string(k) + "/" + std::to_string(total) + ")");
     copy_grid_to_mesh(bake.grid, mesh);
   }
+}
+
+void bake_shape_meshes(ArticulationModel& m, const SdfBakeOptions& options) {
+  const std::vector<CollisionShape> shapes = m.shapes;
+  bake_shape_meshes(m, shapes, options);
 }
 
 HostSdf mesh_sampler(const ShapeMesh& mesh) {
@@ -79,7 +94,7 @@ StaticSdf static_mesh_collider(const TriMesh& mesh, const geometry::SdfShape<dou
     for (int a = 0; a < 3; ++a) ext = std::max(ext, b.hi[a] - b.lo[a]);
     o.band = 8 * ext / o.resolution;
   }
-  const SdfBake bake = bake_sdf_cached(mesh, o);
+  const SdfBake bake = bake_sdf_cached(mesh, o, nullptr, "a collider mesh");
   geometry::SdfGrid<HostDevice> g;
   g.dist = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bake.grid.dist);
   g.dx = bake.grid.dx;

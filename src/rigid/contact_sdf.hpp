@@ -30,8 +30,12 @@ struct StaticSdf {
 // sphere and capsule centres near the surface stay inside the grid.
 SdfBakeOptions default_shape_bake_options();
 
-// Bakes the SDF of every mesh in m.meshes that has none yet. InputError (naming the file) if a
-// mesh has no triangles.
+// Bakes the SDF of every mesh that a colliding shape (shape_collides) of `shapes` uses and that
+// has none yet; meshes only visual-only shapes use get none. InputError (naming the file) if such
+// a mesh has no triangles. Bakes that miss the disk cache are reported (assets/sdf_cache.hpp).
+void bake_shape_meshes(ArticulationModel& m, const std::vector<CollisionShape>& shapes,
+                       const SdfBakeOptions& options = default_shape_bake_options());
+// The same for the model's own shapes (m.shapes).
 void bake_shape_meshes(ArticulationModel& m, const SdfBakeOptions& options = default_shape_bake_options());
 
 // Sampler over a baked ShapeMesh (shape frame; set shape.R / shape.t to place it).

@@ -41,7 +41,7 @@ void check_shapes(const ArticulationModel& m, const std::vector<CollisionShape>&
     if (s.link < -1 || s.link >= m.nlinks()) throw InputError(who + ": link index " + std::to_string(s.link) + " out of range");
     if (s.type == ShapeType::Mesh && (s.mesh < 0 || s.mesh >= static_cast<int>(m.meshes.size())))
       throw InputError(who + ": mesh index " + std::to_string(s.mesh) + " out of range");
-    if (s.type == ShapeType::Mesh && m.meshes[s.mesh].vertices.empty())
+    if (s.type == ShapeType::Mesh && shape_collides(s) && m.meshes[s.mesh].vertices.empty())
       throw InputError(who + ": mesh '" + m.meshes[s.mesh].file + "' has no vertices (not loaded)");
   }
 }
@@ -105,7 +105,7 @@ std::vector<HostSdf> mesh_samplers(const ArticulationModel& m, const std::vector
   std::vector<HostSdf> s(m.meshes.size());
   std::vector<char> used(m.meshes.size(), 0);
   for (const CollisionShape& c : shapes)
-    if (c.type == ShapeType::Mesh && !used[c.mesh]) {
+    if (c.type == ShapeType::Mesh && shape_collides(c) && !used[c.mesh]) {  // visual-only: no SDF
       used[c.mesh] = 1;
       s[c.mesh] = mesh_sampler(m.meshes[c.mesh]);
     }
@@ -226,9 +226,7 @@ void ContactStepper::init() {
   st_.resize(n);
   buf_.assign(18 * n + 36 * n + nv * nv + 4 * nv, 0.0);
   check_shapes(model_, shapes);
-  bool meshes = false;
-  for (const CollisionShape& c : shapes) meshes = meshes || c.type == ShapeType::Mesh;
-  if (meshes) bake_shape_meshes(model_);
+  bake_shape_meshes(model_, shapes);  // meshes of colliding shapes only
   mesh_sdf_ = mesh_samplers(model_, shapes);
   col3_.assign(nv, V3{{0, 0, 0}});
   mark_.assign(nv, 0);

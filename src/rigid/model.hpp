@@ -69,6 +69,11 @@ struct Actuator {
   double ctrlrange[2] = {0, 0}, forcerange[2] = {0, 0};
 };
 
+// A shape with contype = conaffinity = 0 meets no bitmask: it never collides (MJCF's visual-only
+// geoms, a URDF's <visual> elements). It gets no SDF; it is what the splat output draws
+// (solvers/rigid/surface_gaussians.hpp).
+inline bool shape_collides(const CollisionShape& s) { return s.contype != 0 || s.conaffinity != 0; }
+
 struct ArticulationModel {
   std::string name;
   std::vector<Link> links;

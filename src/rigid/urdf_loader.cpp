@@ -260,7 +260,7 @@ class Builder {
         default: return;
       }
       res_.geoms.push_back(G);
-      if (coll) add_shape(G);
+      if (coll || opt_.visual_shapes) add_shape(G);
     };
     for (const auto& v : ul->visual_array)
       if (v) add(v->geometry, v->origin, false);
@@ -268,10 +268,12 @@ class Builder {
       if (c) add(c->geometry, c->origin, true);
   }
 
-  // A collision geom as a model shape on its body's link (-1: welded to the world).
+  // A geom as a model shape on its body's link (-1: welded to the world); a visual one never
+  // collides (contype = conaffinity = 0).
   void add_shape(const UrdfGeom& G) {
     ArticulationModel& m = res_.model;
     CollisionShape s;
+    if (!G.collision) s.contype = s.conaffinity = 0;
     s.link = G.body == 0 ? -1 : m.body_link[G.body];
     s.pos = G.pos;
     for (int k = 0; k < 4; ++k) s.quat[k] = G.quat[k];
@@ -360,7 +362,7 @@ class Builder {
           for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));
       } catch (const InputError& e) {
         // The model stays usable for dynamics; a ContactStepper on it names the mesh.
-        unsupported_.insert(std::string("collision mesh not loaded: ") + e.what());
+        unsupported_.insert(std::string(G.collision ? "collision" : "visual") + " mesh not loaded: " + e.what());
       }
     }
     m.meshes.push_back(std::move(sm));

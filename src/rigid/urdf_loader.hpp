@@ -19,6 +19,8 @@
 //    (radius, half length along z) and mesh (model.meshes, loaded with its scale when
 //    UrdfLoadOptions::collision_meshes; a mesh that cannot be read is listed in `unsupported`
 //    and left without vertices, which ContactStepper rejects naming the file);
+//  - with UrdfLoadOptions::visual_shapes, every <visual> geometry too, as a shape that never
+//    collides (contype = conaffinity = 0), listed before its link's collision shapes;
 //  - visual and collision geometry is also listed in `geoms`, with mesh
 //    filenames resolved to absolute paths: relative to the URDF's directory, `file://` as is,
 //    `package://pkg/rest` to the nearest ancestor directory named `pkg` (or containing pkg/),
@@ -47,6 +49,10 @@ struct UrdfGeom {
 struct UrdfLoadOptions {
   bool floating_base = false;  // free joint at the root link instead of welding it to the world
   bool collision_meshes = true;  // load collision mesh vertices and triangles (assimp)
+  // Also every <visual> geometry as a shape with contype = conaffinity = 0: drawn in the splat
+  // output (solvers/rigid/surface_gaussians.hpp), never collided, no SDF; its mesh is loaded
+  // like a collision mesh (one that cannot be read is listed in `unsupported`).
+  bool visual_shapes = false;
 };
 
 struct UrdfLoadResult {

@@ -32,16 +32,16 @@ struct CliResult {
   bool out_exists = true;
 };
 
-// Runs the CLI on `scene` in a fresh temporary directory and removes it afterwards.
-CliResult run_cli(const std::string& scene) {
+// Runs the CLI (`run`, or `plan`) on `scene` in a fresh temporary directory and removes it afterwards.
+CliResult run_cli(const std::string& scene, const std::string& command = "run") {
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   const fs::path tmp = fs::temp_directory_path() /
                        ("splatsim_cli_bad_" + std::to_string(::getpid()) + "_" + info->name());
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   const fs::path out = tmp / "out";
-  const std::string cmd = quoted(SPLATSIM_EXE) + " run " + quoted(scene) + " --out " +
-                          quoted(out.string()) + " > " + quoted((tmp / "stdout.txt").string()) +
+  const std::string cmd = quoted(SPLATSIM_EXE) + " " + command + " " + quoted(scene) +
+                          (command == "run" ? " --out " + quoted(out.string()) : std::string()) + " > " + quoted((tmp / "stdout.txt").string()) +
                           " 2> " + quoted((tmp / "stderr.txt").string());
   const int status = std::system(cmd.c_str());
   CliResult r;
@@ -52,8 +52,8 @@ CliResult run_cli(const std::string& scene) {
   return r;
 }
 
-void expect_rejected(const std::string& scene, int line, const std::string& key) {
-  const CliResult r = run_cli(scene);
+void expect_rejected(const std::string& scene, int line, const std::string& key, const std::string& command = "run") {
+  const CliResult r = run_cli(scene, command);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   const std::string where = "splatsim: error: " + scene + ":" + std::to_string(line) + ":";
   EXPECT_NE(r.err.find(where), std::string::npos) << "stderr: " << r.err << "\nwanted: " << where;
@@ -90,3 +90,16 @@ TEST(CliBadInput, RigidUnknownJoint) {
 }
 TEST(CliBadInput, RigidMissingRobotFile) { expect_rejected(fixture("rigid_missing_robot"), 5, "object[0].robot"); }
 TEST(CliBadInput, RigidMeshWithoutVolume) { expect_rejected(fixture("rigid_open_mesh"), 2, "encloses no positive volume"); }
+TEST(CliBadInput, RigidMjcfWithoutWorldbody) {
+  expect_rejected(fixture("rigid_no_worldbody"), 5, "no_worldbody.xml: no <worldbody>");
+}
+
+// `plan` rejects what `run` rejects, with the same file, line and key (it loads the robot
+// files and prepares every planned solver's inputs, then discards them).
+TEST(CliBadInput, PlanRejectsWhatRunRejects) {
+  expect_rejected(fixture("rigid_missing_robot"), 5, "object[0].robot", "plan");
+  expect_rejected(fixture("rigid_no_worldbody"), 5, "no <worldbody>", "plan");
+  expect_rejected(fixture("rigid_unknown_joint"), 9, "object[0].initial.elbow: no hinge or slide joint named \"elbow\"", "plan");
+  expect_rejected(fixture("rigid_open_mesh"), 2, "encloses no positive volume", "plan");
+  expect_rejected(fixture("unknown_key"), 11, "object[0].colour", "plan");
+}

@@ -378,10 +378,12 @@ TEST_F(Hdf5StateTest, UncreatableDirectoryThrowsAndWritesNothing) {
   EXPECT_EQ(files_under(dir_).size(), 1u);
 }
 
-TEST_F(Hdf5StateTest, ReadOnlyDirectoryThrowsAndWritesNothing) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root ignores directory permissions";
-  fs::create_directories(dir_ / "state");
-  fs::permissions(dir_ / "state", fs::perms::owner_read | fs::perms::owner_exec);
+TEST_F(Hdf5StateTest, FrameFileThatCannotBeCreatedThrowsAndWritesNothing) {
+  // The state directory exists but the frame's file cannot be created in it. A non-empty
+  // directory where the temporary file goes makes H5Fcreate fail for root too (the README's
+  // test command runs as root, which ignores permission bits); a read-only directory is tried
+  // as well when not root.
+  fs::create_directories(dir_ / "state" / "frame_00000.h5.tmp" / "blocker");
   Hdf5StateWriter writer(dir_.string());
   try {
     writer.write(make_frame(0, 0.0, 0, 1.0));
@@ -389,6 +391,16 @@ TEST_F(Hdf5StateTest, ReadOnlyDirectoryThrowsAndWritesNothing) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("frame_00000.h5"), std::string::npos) << e.what();
   }
+  EXPECT_FALSE(fs::exists(dir_ / "state" / "frame_00000.h5"));
+  EXPECT_TRUE(fs::is_directory(dir_ / "state" / "frame_00000.h5.tmp" / "blocker"));  // not removed
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "state"), fs::directory_iterator()), 1);
+  EXPECT_FALSE(fs::exists(dir_ / "state.xdmf"));
+  if (::geteuid() == 0) return;
+  fs::remove_all(dir_ / "state");
+  fs::create_directories(dir_ / "state");
+  fs::permissions(dir_ / "state", fs::perms::owner_read | fs::perms::owner_exec);
+  Hdf5StateWriter readonly(dir_.string());
+  EXPECT_THROW(readonly.write(make_frame(0, 0.0, 0, 1.0)), std::runtime_error);
   EXPECT_TRUE(fs::is_empty(dir_ / "state"));
   EXPECT_FALSE(fs::exists(dir_ / "state.xdmf"));
 }

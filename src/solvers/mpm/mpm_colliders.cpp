@@ -34,7 +34,7 @@ geometry::SdfSampler<Real, Device> make_shape_sdf(const Shape& s, const LoadedMe
     opt.resolution = resolution;
     if (dx > 0) opt.dx = dx;
     opt.gradient = false;
-    const SdfBake bake = bake_sdf_cached(mesh->mesh, opt);  // the mesh is already placed: body frame = world
+    const SdfBake bake = bake_sdf_cached(mesh->mesh, opt, nullptr, s.file);  // placed mesh: body frame = world
     return make_sdf_sampler<Real, Device>(bake.grid);
   }
   if (s.kind == ShapeKind::Plane)

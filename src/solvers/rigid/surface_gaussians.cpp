@@ -130,8 +130,17 @@ void append_surface_gaussians(const rigid::ArticulationModel& m, const std::vect
   const float logit = static_cast<float>(std::log(opacity / (1 - opacity)));
   const float ls_t = static_cast<float>(std::log(0.6 * spacing)), ls_n = static_cast<float>(std::log(0.1 * spacing));
   std::vector<Surfel> surfels;
+  // What the robot looks like: a link (or the world-fixed base, -1) with visual-only shapes
+  // (MJCF contype = conaffinity = 0, URDF <visual>) shows those; a link without shows its
+  // collision shapes.
+  std::vector<char> has_visual(m.links.size() + 1, 0);
   for (int k = shape_begin; k < shape_end; ++k) {
     const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
+    if (!rigid::shape_collides(s)) has_visual[static_cast<std::size_t>(s.link + 1)] = 1;
+  }
+  for (int k = shape_begin; k < shape_end; ++k) {
+    const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
+    if (rigid::shape_collides(s) == bool(has_visual[static_cast<std::size_t>(s.link + 1)])) continue;
     std::mt19937_64 rng(seed * 1000003ull + static_cast<std::uint64_t>(k));
     surfels.clear();
     sample_shape(s, s.mesh >= 0 ? &m.meshes[static_cast<std::size_t>(s.mesh)] : nullptr, spacing, rng, surfels);

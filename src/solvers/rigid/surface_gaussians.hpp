@@ -1,8 +1,10 @@
 #pragma once
 // Virtual rigid assets (robots, shape and mesh bodies) as Gaussians, so the 3DGS frames show
 // them next to the captured scene: flat surfels (σ = 0.6 s along the surface, 0.1 s across it,
-// s the spacing) at random, area-uniform points of each collision shape, one per s² of surface,
-// in the object's colour. Deterministic (seeded per shape).
+// s the spacing) at random, area-uniform points of each drawn shape, one per s² of surface, in
+// the object's colour. Deterministic (seeded per shape). Drawn: per link, its visual-only shapes
+// (rigid::shape_collides false: MJCF visual geoms, URDF <visual>) where it has any, else its
+// collision shapes.
 #include <memory>
 #include <vector>
 
