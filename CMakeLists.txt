@@ -64,6 +64,35 @@ foreach(_c ${SPLATSIM_COUPLER_NAMES})
 endforeach()
 message(STATUS "splatsim: solvers: mpm ${SPLATSIM_WITH_MPM}, rigid ${SPLATSIM_WITH_RIGID}")
 
+# Tests and benches that need a solver or coupler this build left out are not built. Found by
+# the file's includes (solvers/<name>/..., couplers/<name>/...); a file that only runs scenes of
+# a solver (no include of it) lists its name (no extension) in SPLATSIM_SCENES_NEED_<solver>.
+# Objects without `solver` are MPM objects, so most scene-level tests need mpm.
+set(SPLATSIM_SCENES_NEED_mpm test_cli_bad_input test_shipped_scenes test_splat_transform_interop
+    test_rigid_scene test_scene test_scene_keys test_world)
+set(SPLATSIM_SCENES_NEED_rigid test_cli_bad_input test_shipped_scenes test_hdf5_state test_scene
+    test_scene_keys test_world)
+function(splatsim_needs_missing_solver src result)
+  get_filename_component(_name ${src} NAME_WE)
+  file(READ ${src} _text)
+  set(_missing FALSE)
+  foreach(_s ${SPLATSIM_SOLVER_NAMES})
+    string(TOUPPER ${_s} _uc)
+    if(NOT SPLATSIM_WITH_${_uc})
+      list(FIND SPLATSIM_SCENES_NEED_${_s} ${_name} _listed)
+      if(_text MATCHES "solvers/${_s}/" OR NOT _listed EQUAL -1)
+        set(_missing TRUE)
+      endif()
+    endif()
+  endforeach()
+  foreach(_c ${SPLATSIM_COUPLER_NAMES})
+    if(NOT SPLATSIM_HAVE_COUPLER_${_c} AND _text MATCHES "couplers/${_c}/")
+      set(_missing TRUE)
+    endif()
+  endforeach()
+  set(${result} ${_missing} PARENT_SCOPE)
+endfunction()
+
 find_package(Kokkos REQUIRED)
 message(STATUS "splatsim: Kokkos ${Kokkos_VERSION} from ${Kokkos_DIR}")
 message(STATUS "splatsim: Kokkos backends: ${Kokkos_DEVICES}")

@@ -15,11 +15,20 @@ set(SPLATSIM_HOST_ONLY_FILES assets/mesh.cpp assets/mesh_info.cpp)
 file(GLOB_RECURSE SPLATSIM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${PROJECT_SOURCE_DIR}/backends/embree/*.cpp)
 list(FILTER SPLATSIM_CORE_SOURCES EXCLUDE REGEX ".*/cli/main\\.cpp$")
-# Solvers and couplers switched off (options in the top CMakeLists.txt) leave their folders out.
+# Solvers and couplers switched off (options in the top CMakeLists.txt) leave their folders out,
+# but for the files other solvers use (SPLATSIM_SOLVER_SHARED_<name>): the rigid solver takes its
+# static colliders' SDFs from mpm_colliders and the fill cell size of splat bodies from [mpm]
+# (mpm_keys; with MPM off its defaults, as the [mpm] table is then unknown).
+set(SPLATSIM_SOLVER_SHARED_mpm solvers/mpm/mpm_colliders.cpp solvers/mpm/mpm_keys.cpp)
 foreach(_s ${SPLATSIM_SOLVER_NAMES})
   string(TOUPPER ${_s} _uc)
   if(NOT SPLATSIM_WITH_${_uc})
+    set(_keep)
+    foreach(_f ${SPLATSIM_SOLVER_SHARED_${_s}})
+      list(APPEND _keep ${CMAKE_CURRENT_SOURCE_DIR}/${_f})
+    endforeach()
     list(FILTER SPLATSIM_CORE_SOURCES EXCLUDE REGEX "/src/solvers/${_s}/")
+    list(APPEND SPLATSIM_CORE_SOURCES ${_keep})
   endif()
 endforeach()
 foreach(_c ${SPLATSIM_COUPLER_NAMES})

@@ -15,7 +15,10 @@ const char* slot_name(CouplingSlot slot) {
 const CouplerRegistry& CouplerRegistry::builtin() {
   static const CouplerRegistry registry = [] {
     CouplerRegistry r;
+    // SPLATSIM_WITH_<MECHANISM> is 1 only when the coupler's option and its solvers' are on.
+#if SPLATSIM_WITH_SDF_IMPULSE
     register_sdf_impulse_coupler(r);
+#endif
     return r;
   }();
   return registry;

@@ -30,6 +30,8 @@ Plan make_plan(const Scene& scene, const SolverRegistry& registry, const Coupler
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const ObjectSpec& o = scene.objects[i];
     if (!registry.find(o.solver)) {
+      if (const NotBuiltSolver* nb = registry.not_built(o.solver))
+        throw SceneError(o.solver_loc, "object[" + std::to_string(i) + "].solver", solver_not_built_message(*nb, known));
       std::string list;
       for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
       throw SceneError(o.solver_loc, "object[" + std::to_string(i) + "].solver",
