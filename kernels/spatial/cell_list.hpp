@@ -176,24 +176,36 @@ void apply_permutation(const Exec& exec, const PermView& perm, const View& v, co
       "splatsim::spatial::gather", Kokkos::RangePolicy<Exec>(exec, 0, n), KOKKOS_LAMBDA(const int k) {
         const int src = perm(k);
         const int dst = offset + k;
+        // Everything is captured here, outside the if constexpr: nvcc rejects an extended
+        // lambda that first captures a variable inside one.
+        const View& in = v;
+        const View& out = scratch;
+        const int m1 = e1, m2 = e2;
+        (void)m1;
+        (void)m2;
         if constexpr (View::rank == 1) {
-          scratch(dst) = v(src);
+          out(dst) = in(src);
         } else if constexpr (View::rank == 2) {
-          for (int a = 0; a < e1; ++a) scratch(dst, a) = v(src, a);
+          for (int a = 0; a < m1; ++a) out(dst, a) = in(src, a);
         } else {
-          for (int a = 0; a < e1; ++a)
-            for (int b = 0; b < e2; ++b) scratch(dst, a, b) = v(src, a, b);
+          for (int a = 0; a < m1; ++a)
+            for (int b = 0; b < m2; ++b) out(dst, a, b) = in(src, a, b);
         }
       });
   Kokkos::parallel_for(
       "splatsim::spatial::scatter_back", Kokkos::RangePolicy<Exec>(exec, offset, offset + n), KOKKOS_LAMBDA(const int p) {
+        const View& out = v;  // captured outside the if constexpr (see above)
+        const View& in = scratch;
+        const int m1 = e1, m2 = e2;
+        (void)m1;
+        (void)m2;
         if constexpr (View::rank == 1) {
-          v(p) = scratch(p);
+          out(p) = in(p);
         } else if constexpr (View::rank == 2) {
-          for (int a = 0; a < e1; ++a) v(p, a) = scratch(p, a);
+          for (int a = 0; a < m1; ++a) out(p, a) = in(p, a);
         } else {
-          for (int a = 0; a < e1; ++a)
-            for (int b = 0; b < e2; ++b) v(p, a, b) = scratch(p, a, b);
+          for (int a = 0; a < m1; ++a)
+            for (int b = 0; b < m2; ++b) out(p, a, b) = in(p, a, b);
         }
       });
 }
