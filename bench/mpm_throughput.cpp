@@ -1,12 +1,16 @@
 // MPM substep throughput: particle-steps per second at ~10k, 100k and 1M particles,
 // fixed-corotated jelly resting on a slip floor, ~8 particles per cell. Median of runs.
 // Usage: bench_mpm_throughput [--sizes 10000,100000,1000000] [--runs 5] [--csv FILE]
+//        [--sort-every N] (re-sort period, default the solver's; 0 never)
+//        [--shuffle] (particles start in random order, as after long mixing)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <numeric>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -50,6 +54,8 @@ int main(int argc, char** argv) {
   int runs = 5;
   std::string csv = "bench_mpm_throughput.csv";
   double spacing = 0.43;
+  int sort_every = -1;
+  bool shuffle = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) {
       sizes.clear();
@@ -60,6 +66,10 @@ int main(int argc, char** argv) {
       runs = std::stoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) {
       csv = argv[++i];
+    } else if (!std::strcmp(argv[i], "--sort-every") && i + 1 < argc) {
+      sort_every = std::stoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--shuffle")) {
+      shuffle = true;
     } else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) {
       spacing = std::stod(argv[++i]);
     }
@@ -67,8 +77,9 @@ int main(int argc, char** argv) {
   std::ofstream out(csv);
   out << "backend,precision,threads,particles,particles_per_cell,grid_nodes,substeps_per_run,runs,"
          "median_particle_steps_per_s,min_particle_steps_per_s,max_particle_steps_per_s\n";
-  std::printf("backend %s, %s, concurrency %d\n", exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
-              ExecSpace().concurrency());
+  std::printf("backend %s, %s, concurrency %d, sort_every %s%s\n", exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
+              ExecSpace().concurrency(), sort_every < 0 ? "default" : std::to_string(sort_every).c_str(),
+              shuffle ? ", shuffled start" : "");
   std::printf("%10s %6s %10s %8s %16s %16s\n", "particles", "ppc", "grid", "steps", "median p-steps/s", "range");
   const double dx = 0.01;
   for (long target : sizes) {
@@ -77,6 +88,15 @@ int main(int argc, char** argv) {
     const Assets assets = load_assets(scene);
     World world(scene, assets, plan);
     auto* mpm = dynamic_cast<MpmSolver*>(world.find("mpm"));
+    if (sort_every >= 0) mpm->set_sort_every(sort_every);
+    if (shuffle) {  // a random order within the object, through the solver's own permutation
+      std::vector<int> order(static_cast<size_t>(mpm->particles().size()));
+      std::iota(order.begin(), order.end(), 0);
+      std::shuffle(order.begin(), order.end(), std::mt19937(1));
+      Kokkos::View<int*, Device> d("order", order.size());
+      Kokkos::deep_copy(d, Kokkos::View<int*, Kokkos::HostSpace>(order.data(), order.size()));
+      mpm->permute_particles(ExecSpace(), d);
+    }
     const long n = static_cast<long>(world.particle_count());
     const double cells = scene.objects[0].shape.volume() / (dx * dx * dx);
     const int steps = static_cast<int>(std::max(10L, 4000000L / n));
