@@ -127,11 +127,6 @@ ColliderSpec parse_collider(const Table& t) {
   return c;
 }
 
-// The common keys every [[object]] takes, whatever its solver (in message order).
-const std::vector<std::string> kCommonObjectKeys = {"name", "solver", "shape", "center", "size", "radius", "height",
-                                                    "axis", "file", "scale", "rotation", "select", "fill", "velocity",
-                                                    "color", "opacity", "sample_spacing", "seed"};
-
 // The standard reading of the common keys: a shape or a selection of the splat, its fill,
 // initial velocity, exported colour and opacity, and the sampler's spacing and seed.
 void parse_standard_object_keys(const Table& t, ObjectSpec& o) {
@@ -230,6 +225,13 @@ std::string sticks_out(const Aabb& dom, const Aabb& b) {
 }
 
 }  // namespace
+
+const std::vector<std::string>& common_object_keys() {
+  static const std::vector<std::string> keys = {"name", "solver", "shape", "center", "size", "radius", "height",
+                                                "axis", "file", "scale", "rotation", "select", "fill", "velocity",
+                                                "color", "opacity", "sample_spacing", "seed"};
+  return keys;
+}
 
 SceneError::SceneError(const SourceLoc& loc, const std::string& key, const std::string& what)
     : InputError(format_error(loc, key, what)), loc_(loc), key_(key) {}

@@ -82,6 +82,8 @@ double in_closed(const SceneTable& t, const char* k, double v, double lo, double
 
 // Common [[object]] keys, for solvers whose objects take them in their own way (see
 // ObjectKeys::standard_keys in scene/keys.hpp).
+// The common [[object]] keys, in message order (a solver's allowed list starts with them).
+const std::vector<std::string>& common_object_keys();
 bool valid_object_name(const std::string& s);
 void parse_object_shape(const SceneTable& t, Shape& s, bool rotation_allowed = false);  // shape, center, size, ...
 Selection parse_object_selection(const SceneTable& t);                                   // select

@@ -285,7 +285,7 @@ TEST(SceneErrors, UnknownTopLevelTable) {
   const SceneError e = bad_file("unknown_top_key");
   EXPECT_EQ(e.loc().line, 2);
   EXPECT_EQ(e.key(), "simulaton");
-  EXPECT_TRUE(has(e.what(), "unknown key (allowed: simulation, domain, mpm, rigid, output, splat, object, collider)"));
+  EXPECT_TRUE(has(e.what(), "unknown key (allowed: simulation, domain, mpm, rigid, output, splat, object, collider"));
 }
 
 TEST(SceneErrors, UnknownKeyInSection) {

@@ -137,8 +137,8 @@ TEST(SceneKeys, ANewSolverAndCouplerTableNeedNoParserEdit) {
                   }});
   ObjectKeys o;
   o.solver = "probe";
-  o.keys = {"name", "solver", "shape", "center", "size", "radius", "height", "axis", "file", "scale", "rotation",
-            "select", "fill", "velocity", "color", "opacity", "sample_spacing", "seed", "stiffness"};
+  o.keys = common_object_keys();
+  o.keys.push_back("stiffness");
   o.parse = [](const SceneTable& t, ObjectSpec&, const KeyRegistry&) {
     return Params::of(ProbeObject{positive(t, "stiffness", t.required_number("stiffness"))});
   };

@@ -56,10 +56,6 @@ std::vector<double> parse_material_values(const SceneTable& t, const MaterialInf
   return values;
 }
 
-const std::vector<std::string> kObjectKeys = {"name", "solver", "shape", "center", "size", "radius", "height",
-                                              "axis", "file", "scale", "rotation", "select", "fill", "velocity",
-                                              "color", "opacity", "sample_spacing", "seed", "material"};
-
 Params parse_mpm_table(const SceneTable* own, const SceneTable& root, const Scene& scene) {
   MpmSettings m;
   if (own) m.cell_size = positive(*own, "cell_size", own->number("cell_size", m.cell_size));
@@ -162,7 +158,8 @@ void register_mpm_keys(KeyRegistry& keys) {
   keys.add_table({"mpm", "solver mpm", {"cell_size"}, "`[mpm]`", parse_mpm_table});
   ObjectKeys o;
   o.solver = "mpm";
-  o.keys = kObjectKeys;
+  o.keys = common_object_keys();
+  o.keys.push_back("material");
   o.doc_section = "`[[object]]`";
   o.own_keys = {"material"};
   o.parse = parse_mpm_object;
