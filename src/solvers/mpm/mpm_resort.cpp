@@ -4,6 +4,7 @@
 // range is sorted on its own, so ranges stay contiguous; the permutation is deterministic, so
 // results stay bit-identical for any thread count. Outputs keep the construction order through
 // original_ (see export_order).
+#include <algorithm>
 #include <numeric>
 
 #include "solvers/mpm/mpm_solver.hpp"
@@ -78,6 +79,17 @@ void MpmSolver::permute_particles(const ExecSpace& exec, const Kokkos::View<int*
     permute_host(ghost_, ho);
     permute_host(colour_source_, ho);
   }
+}
+
+std::size_t MpmSolver::resort_device_bytes() const {
+  if (sort_every_ <= 0) return 0;
+  const size_t n = static_cast<size_t>(particles_.size());
+  size_t largest_range = 0;
+  for (const ObjectRange& o : objects_) largest_range = std::max(largest_range, static_cast<size_t>(o.end - o.begin));
+  const size_t cells = static_cast<size_t>(geom_.n[0] - 1) * size_t(geom_.n[1] - 1) * size_t(geom_.n[2] - 1);
+  // original index, sort order, cell keys and order of the largest range, counts and starts,
+  // and the transient gather scratch of the largest per-particle View (F or C).
+  return (2 * n + 2 * largest_range + 2 * cells + 1) * sizeof(int) + n * 9 * sizeof(Real);
 }
 
 std::vector<int> MpmSolver::export_order() const {

@@ -124,6 +124,7 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     range.material = mat.index;
     range.material_values = mat.values;
     range.wave_speed = mat.wave_speed();
+    range.diffusivity = mat.viscosity() / mat.density;
     range.color = o.color;
     range.opacity = o.opacity;
     range.export_particles = inits[k].export_particles;
@@ -197,13 +198,16 @@ std::size_t MpmSolver::device_bytes() const {
                             ? static_cast<size_t>(ExecSpace().concurrency())
                             : 0;
   const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * 12 * sizeof(Real) + driven_.device_bytes();
-  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes;
+  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes + resort_device_bytes();
 }
 
 double MpmSolver::stable_dt(double cfl) const {
   const double dx = geom_.dx;
   double dt = 1e30;
-  for (const ObjectRange& o : objects_) dt = std::min(dt, cfl * dx / o.wave_speed);
+  for (const ObjectRange& o : objects_) {
+    dt = std::min(dt, cfl * dx / o.wave_speed);
+    if (o.diffusivity > 0) dt = std::min(dt, cfl * dx * dx / (6 * o.diffusivity));  // explicit viscosity
+  }
   const double vmax = std::sqrt(static_cast<double>(max_v2_));
   if (vmax > 0 && std::isfinite(vmax)) dt = std::min(dt, cfl * dx / vmax);
   return dt;

@@ -30,6 +30,7 @@ class MpmSolver final : public Solver {
     int material = 0;        // index in MpmMaterials (src/solvers/mpm/materials.hpp)
     std::vector<double> material_values;  // its scene keys, in the material's order
     double wave_speed = 0;   // m/s
+    double diffusivity = 0;  // viscosity / density, m^2/s (0: not viscous)
     Vec3d color{0.8, 0.8, 0.8};
     double opacity = 0.95;
     bool export_particles = true;    // particles become Gaussians in the output
@@ -102,6 +103,7 @@ class MpmSolver final : public Solver {
   Kokkos::View<int*, Device> sort_order_;  // scratch of resort_particles
   spatial::CellList<Device> cells_;       // scratch of resort_particles
   void maybe_resort(const StepContext& ctx);
+  std::size_t resort_device_bytes() const;  // cell list, order, original index, gather scratch
   Real max_v2_ = 0;
   bool timing_ = false;
   StageTimes times_;
