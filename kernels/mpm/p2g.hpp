@@ -35,7 +35,12 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
         const T m = mass(pi);
         T state[kStateArray<Model>] = {};
         for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
-        const Mat3<T> tau = Model::kirchhoff(mp, Fp, state);
+        Mat3<T> tau = Model::kirchhoff(mp, Fp, state);
+        if constexpr (Model::viscous) {  // Kelvin-Voigt: J eta (C + C^T)
+          const T je = det(Fp) * mp.eta;
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) tau(a, b) += je * (Cp(a, b) + Cp(b, a));
+        }
         const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
         const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};
         auto acc = grid.access();

@@ -41,7 +41,10 @@ struct BodyShape {
   std::string name;      // "<object>/<link>" for messages and counters
 };
 
-// All rigid bodies of a solver. Couplers add impulses [linear (N s); angular about the link
+// All rigid bodies of a solver. The twists are the bodies' velocities at the END of the substep
+// as the rigid solver alone would reach them (gravity, PD, joint limits and rigid contacts
+// included: a trial step), so a node pressed against a body resting on the ground is stopped,
+// and a falling body meets nodes that fall with it. Couplers add impulses [linear (N s); angular about the link
 // origin (N m s)] to `impulse` in 64-bit fixed point (integer sums do not depend on the order
 // of the threads, so results are bit-identical for any thread count); the rigid solver's finish
 // stage applies them as a wrench over the substep and zeroes the accumulator.
@@ -52,6 +55,7 @@ class BodyFace {
   Kokkos::View<long long* [6], Device> impulse;        // fixed point, per link
   double linear_quantum = 0;   // N s per fixed-point unit (a power of two)
   double angular_quantum = 0;  // N m s per fixed-point unit (a power of two)
+  int readers = 0;  // couplers using the face (each adds one); with none, no trial step is taken
 };
 
 }  // namespace splatsim

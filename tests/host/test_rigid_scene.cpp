@@ -225,26 +225,28 @@ density = 1000
   const double m = 1000 * 4.0 / 3.0 * M_PI * 1e-3;
   const double I = 0.4 * m * 0.01;
   // Each substep a coupler holds it up through its centre and adds a torque about z.
-  for (int s = 0; s < 100; ++s) {
-    r.advance_pre_coupling(1e-3);
+  StepContext ctx;
+  ctx.dt = 1e-3;
+  for (int s = 0; s < 100; ++s, ctx.t += ctx.dt, ++ctx.step) {
+    r.predict(ctx);
     V3 x;
     M3 R;
     r.link_pose(link, x, R);
     r.apply_force(link, V3{{0, 0, m * 9.81}}, x, V3{{0, 0, 0.01}});
-    r.advance_post_coupling(1e-3);
+    r.finish(ctx);
   }
   EXPECT_NEAR(r.qpos()[2], 1.0, 1e-12);
   EXPECT_NEAR(r.qvel()[2], 0.0, 1e-12);
   EXPECT_NEAR(r.qvel()[5], 0.01 / I * 0.1, 1e-9);  // omega_z = tau t / I
   // An off-centre force: the same linear acceleration and a torque r x f.
-  r.advance_pre_coupling(1e-3);
+  r.predict(ctx);
   V3 x;
   M3 R;
   r.link_pose(link, x, R);
   const double w0 = r.qvel()[4];
   r.apply_force(link, V3{{0, 0, m * 9.81}}, x, V3{{0, 0, 0}});
   r.apply_force(link, V3{{0, 0, 1.0}}, x + V3{{0.1, 0, 0}});
-  r.advance_post_coupling(1e-3);
+  r.finish(ctx);
   EXPECT_NEAR(r.qvel()[2], 1.0 / m * 1e-3, 1e-12);
   // torque about -y: r x f = (0.1, 0, 0) x (0, 0, 1) = (0, -0.1, 0), in the body frame after the spin
   EXPECT_NEAR(std::hypot(r.qvel()[3], r.qvel()[4] - w0), 0.1 / I * 1e-3, 1e-9);

@@ -2,7 +2,9 @@
 // Fixed-corotated elasticity (Stomakhin et al. 2012), inversion-safe through the signed SVD:
 //   Psi(F) = mu sum_i (s_i - 1)^2 + lambda/2 (J - 1)^2,   P = 2 mu (F - R) + lambda (J - 1) J F^-T
 // with R = U V^T the polar rotation. J F^-T is the cofactor matrix, finite when F is singular.
-// Elastic: no plastic state, the return mapping keeps the trial F.
+// Elastic: no plastic state, the return mapping keeps the trial F. Optional Kelvin-Voigt damping
+// (key `damping`, Pa s): the viscous Kirchhoff stress J eta (C + C^T) added in P2G, so a jelly's
+// vibrations die out as a real one's do.
 #include "kernels/math/polar3.hpp"
 #include "kernels/mpm/materials/material.hpp"
 
@@ -13,21 +15,25 @@ struct FixedCorotated {
   static constexpr MaterialKey keys[] = {
       {"youngs_modulus", "Pa", 0, kUnbounded, true, false, true, 0},
       {"poisson_ratio", "-", -1, 0.5, true, true, true, 0},
+      {"damping", "Pa s", 0, kUnbounded, false, false, false, 0},
   };
-  static constexpr int num_keys = 2;
+  static constexpr int num_keys = 3;
   static constexpr int state_slots = 0;
+  static constexpr bool viscous = true;
 
   template <class T>
   struct Params {
     T mu, lambda;  // Lame parameters, Pa
+    T eta;         // Kelvin-Voigt damping viscosity, Pa s
   };
   // Lame parameters from E and nu (double, so every Real sees the same rounding).
   static double lame_mu(double E, double nu) { return E / (2 * (1 + nu)); }
   static double lame_lambda(double E, double nu) { return E * nu / ((1 + nu) * (1 - 2 * nu)); }
   template <class T>
   static Params<T> params(const double* v) {
-    return {T(lame_mu(v[0], v[1])), T(lame_lambda(v[0], v[1]))};
+    return {T(lame_mu(v[0], v[1])), T(lame_lambda(v[0], v[1])), T(v[2])};
   }
+  static double viscosity(const double* v) { return v[2]; }
   // P-wave speed sqrt((lambda + 2 mu) / rho).
   static double wave_speed(const double* v, double density) {
     return kmath::sqrt((lame_lambda(v[0], v[1]) + 2 * lame_mu(v[0], v[1])) / density);

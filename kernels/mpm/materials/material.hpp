@@ -12,6 +12,10 @@
 //   kirchhoff(p, F, s)          Kirchhoff stress tau = P F^T for P2G
 //   project(p, F_trial, s)      the return mapping after the F update in G2P (may change s)
 //   energy_density(p, F, s)     stored energy per rest volume (diagnostics)
+//   viscous                     true if Params has `eta` (Pa s): P2G adds the Kelvin-Voigt
+//                               Kirchhoff stress J eta (C + C^T) with C the APIC velocity gradient
+//   viscosity(v)                that eta from the key values (0: none), for the time step
+//                               (explicit diffusion: dt <= cfl dx^2 rho / (6 eta))
 // The driver launches each kernel once per range of one material, so the particle loops never
 // branch on the material; a particle's state is its row of Particles::plastic.
 #include "kernels/math/small_matrix.hpp"

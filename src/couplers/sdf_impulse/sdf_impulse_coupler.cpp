@@ -34,6 +34,7 @@ SdfImpulseCoupler::SdfImpulseCoupler(const SdfImpulseSettings& s, double default
   params_.sticky = s.sticky ? 1 : 0;
   params_.linear_quantum = bodies.linear_quantum;
   params_.angular_quantum = bodies.angular_quantum;
+  ++bodies.readers;
 }
 
 void SdfImpulseCoupler::couple(const StepContext& ctx) {

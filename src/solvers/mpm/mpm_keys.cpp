@@ -14,6 +14,7 @@ struct MaterialInfo {
   std::string name;
   std::vector<mpm::MaterialKey> keys;
   double (*wave_speed)(const double*, double);
+  double (*viscosity)(const double*);
 };
 
 const std::vector<MaterialInfo>& materials() {
@@ -21,7 +22,8 @@ const std::vector<MaterialInfo>& materials() {
     std::vector<MaterialInfo> out;
     mpm::for_each_material(MpmMaterials{}, [&](auto m) {
       using M = decltype(m);
-      out.push_back({M::name, std::vector<mpm::MaterialKey>(M::keys, M::keys + M::num_keys), &M::wave_speed});
+      out.push_back({M::name, std::vector<mpm::MaterialKey>(M::keys, M::keys + M::num_keys), &M::wave_speed,
+                     &M::viscosity});
     });
     return out;
   }();
@@ -104,6 +106,8 @@ double MpmMaterialSpec::value(const std::string& key) const {
     if (key == m.keys[i].name) return values.at(i);
   throw std::out_of_range("material " + model + " has no key " + key);
 }
+
+double MpmMaterialSpec::viscosity() const { return materials().at(static_cast<size_t>(index)).viscosity(values.data()); }
 
 double MpmMaterialSpec::wave_speed() const {
   return materials().at(static_cast<size_t>(index)).wave_speed(values.data(), density);

@@ -23,6 +23,7 @@ struct MpmMaterialSpec {
   int index = 0;               // position of the model in MpmMaterials
   double value(const std::string& key) const;  // by key name; throws std::out_of_range
   double wave_speed() const;                   // m/s, bounds the explicit time step
+  double viscosity() const;                    // Pa s (0: none), bounds it too
 };
 
 struct MpmObjectSpec {

@@ -84,10 +84,10 @@ void RigidSolver::build_body_face() {
   face_.impulse = decltype(face_.impulse)("splatsim::rigid::face_impulse", static_cast<std::size_t>(model_.nlinks()));
   face_.linear_quantum = kImpulseQuantum;
   face_.angular_quantum = kImpulseQuantum;
-  refresh_body_face();
+  refresh_body_face(qvel_);
 }
 
-void RigidSolver::refresh_body_face() {
+void RigidSolver::refresh_body_face(const std::vector<double>& qvel) {
   // Twists by the joint recursion: w = w_parent + Rw S_ang qd, v_o = v_parent + w_parent x (o - o_parent) + Rw S_lin qd.
   const int n = model_.nlinks();
   std::vector<V3> v(static_cast<std::size_t>(n)), w(static_cast<std::size_t>(n));
@@ -105,7 +105,7 @@ void RigidSolver::refresh_body_face() {
       dyn = dyn || dynamic[p];
     }
     for (int k = 0; k < L.nv; ++k) {
-      const double qd = qvel_[static_cast<std::size_t>(L.dadr + k)];
+      const double qd = qvel[static_cast<std::size_t>(L.dadr + k)];
       wl = wl + qd * (s.Rw * V3{{s.S[k][0], s.S[k][1], s.S[k][2]}});
       vl = vl + qd * (s.Rw * V3{{s.S[k][3], s.S[k][4], s.S[k][5]}});
     }

@@ -192,7 +192,18 @@ void RigidSolver::predict(const StepContext& ctx) {
       pd.qd_target = qd[i];
     }
   }
-  refresh_body_face();
+  // Couplers see where the bodies are heading: a trial step without their impulses (poses stay
+  // at the substep's start). finish takes the real step from the same state, with them.
+  if (face_.readers > 0 && model_.nv > 0) {
+    trial_q_ = qpos_;
+    trial_v_ = qvel_;
+    stepper_->dt = dt;
+    stepper_->fext = fext_;
+    if (!stepper_->step(trial_q_, trial_v_)) failed_ = true;
+    refresh_body_face(trial_v_);
+  } else {
+    refresh_body_face(qvel_);
+  }
 }
 
 void RigidSolver::finish(const StepContext& ctx) {

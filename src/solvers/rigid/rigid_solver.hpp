@@ -87,7 +87,8 @@ class RigidSolver final : public Solver {
   BodyFace face_;
   std::vector<int> face_shape_;  // per face shape: its index in the stepper model's shapes
   void build_body_face();
-  void refresh_body_face();
+  void refresh_body_face(const std::vector<double>& qvel);  // twists from these joint velocities
+  std::vector<double> trial_q_, trial_v_;  // the trial step's state (only with a coupler reading the face)
   void apply_face_impulses(double dt);
 };
 
