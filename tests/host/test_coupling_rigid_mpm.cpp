@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -15,6 +17,7 @@
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "solvers/rigid/rigid_solver.hpp"
+#include "world/run.hpp"
 #include "world/world.hpp"
 
 using namespace splatsim;
@@ -401,4 +404,56 @@ TEST(CouplingRigidMpm, PlanListsCouplerOrWarnsThatObjectsWillNotInteract) {
   EXPECT_EQ(j["uncoupled"][0]["first_objects"][0], "jelly");
   EXPECT_EQ(j["uncoupled"][0]["second_objects"][0], "arm");
   EXPECT_NE(plan_text(s, q).find("will not interact"), std::string::npos);
+}
+
+// summary.json says what ran: the coupler, its slot and its counters, with the impulse it gave
+// the bodies equal to the momentum the ball gained from the jelly.
+TEST(CouplingRigidMpm, SummaryListsTheCouplerThatRanWithItsCounters) {
+  const std::string out = (std::filesystem::temp_directory_path() / "splatsim_coupling_summary").string();
+  std::filesystem::remove_all(out);
+  const Scene scene = parse_scene(R"(
+[simulation]
+duration = 0.2
+fps = 10
+max_dt = 1e-3
+gravity = [0, 0, 0]
+[domain]
+min = [0, 0, 0]
+max = [0.4, 0.4, 0.4]
+[mpm]
+cell_size = 0.025
+[rigid]
+ground = false
+[output]
+ply = false
+hdf5 = false
+[[object]]
+name = "ball"
+solver = "rigid"
+shape = "sphere"
+center = [0.2, 0.2, 0.3]
+radius = 0.04
+velocity = [0, 0, -1.5]
+material = { density = 2000 }
+)" + jelly("slab", "[0.2, 0.2, 0.12]", "[0.2, 0.2, 0.1]"), "summary_test.toml");
+  RunOptions options;
+  options.out_dir = out;
+  run_scene(scene, options);
+  std::ifstream in(out + "/summary.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["couplers"].size(), 1u);
+  const nlohmann::json& c = j["couplers"][0];
+  EXPECT_EQ(c["mechanism"], "sdf_impulse");
+  EXPECT_EQ(c["pair"], "mpm-rigid");
+  EXPECT_EQ(c["slot"], "after_predict");
+  EXPECT_GT(c["counters"]["substeps_in_contact"].get<long long>(), 10);
+  EXPECT_GT(c["counters"]["node_updates"].get<long long>(), 100);
+  EXPECT_EQ(c["counters"]["substeps"].get<long long>(), j["substeps"].get<long long>());
+  // The ball was stopped and thrown back by the elastic jelly: an upward impulse between a fifth
+  // of its initial momentum (0.54 kg x 1.5 m/s) and twice it (a perfect bounce).
+  const double Jz = c["counters"]["impulse_to_bodies_Ns"][2].get<double>();
+  const double p0 = 2000 * 4.0 / 3.0 * M_PI * 0.04 * 0.04 * 0.04 * 1.5;
+  EXPECT_GT(Jz, 0.2 * p0);
+  EXPECT_LT(Jz, 2 * p0);
+  std::filesystem::remove_all(out);
 }
