@@ -14,6 +14,7 @@
 #include "couplers/sdf_impulse/sdf_impulse_coupler.hpp"
 #include "kernels/mpm/diagnostics.hpp"
 #include "plan/plan.hpp"
+#include "support/scene_world.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "solvers/rigid/rigid_solver.hpp"
@@ -27,19 +28,10 @@ using rigid::V3;
 namespace {
 const std::string kIiwa = std::string(SPLATSIM_SHARED_DIR) + "/data/robots/pybullet_kuka_iiwa/model.urdf";
 
-struct SceneRun {
-  Scene scene;
-  Plan plan;
-  Assets assets;
-  std::unique_ptr<World> world;
-  explicit SceneRun(const std::string& text) {
-    scene = parse_scene(text, "coupling_test.toml");
-    plan = make_plan(scene, SolverRegistry::builtin());
-    assets = load_assets(scene);
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  MpmSolver& mpm() { return *dynamic_cast<MpmSolver*>(world->find("mpm")); }
-  RigidSolver& rigid() { return *dynamic_cast<RigidSolver*>(world->find("rigid")); }
+struct SceneRun : test::SceneWorld {
+  explicit SceneRun(const std::string& text) : SceneWorld(text, "coupling_test.toml") {}
+  MpmSolver& mpm() { return solver<MpmSolver>("mpm"); }
+  RigidSolver& rigid() { return solver<RigidSolver>("rigid"); }
   const SdfImpulseCoupler& coupler() {
     return *dynamic_cast<const SdfImpulseCoupler*>(world->couplers().at(0).coupler.get());
   }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "plan/plan.hpp"
+#include "support/scene_world.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
 #include "world/world.hpp"
@@ -60,18 +61,9 @@ poisson_ratio = 0.35
 )";
 }
 
-struct SceneRun {
-  Scene scene;
-  Plan plan;
-  Assets assets;
-  std::unique_ptr<World> world;
-  explicit SceneRun(const std::string& text) {
-    scene = parse_scene(text, "resort.toml");
-    plan = make_plan(scene, SolverRegistry::builtin());
-    assets = load_assets(scene);
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  MpmSolver& mpm() { return *dynamic_cast<MpmSolver*>(world->find("mpm")); }
+struct SceneRun : test::SceneWorld {
+  explicit SceneRun(const std::string& text) : SceneWorld(text, "resort.toml") {}
+  MpmSolver& mpm() { return solver<MpmSolver>("mpm"); }
 };
 
 // A random permutation within each object's range (the worst order a run could drift into).

@@ -12,6 +12,7 @@
 
 #include "assets/sdf_cache.hpp"
 #include "plan/plan.hpp"
+#include "support/scene_world.hpp"
 #include "scene/scene.hpp"
 #include "solvers/rigid/rigid_solver.hpp"
 #include "world/world.hpp"
@@ -25,18 +26,9 @@ namespace {
 const std::string kShared = SPLATSIM_SHARED_DIR;
 const std::string kIiwa = kShared + "/data/robots/pybullet_kuka_iiwa/model.urdf";
 
-struct SceneRun {
-  Scene scene;
-  Plan plan;
-  Assets assets;
-  std::unique_ptr<World> world;
-  explicit SceneRun(const std::string& text, const std::string& path = "rigid_defects.toml") {
-    scene = parse_scene(text, path);
-    plan = make_plan(scene, SolverRegistry::builtin());
-    assets = load_assets(scene);
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  RigidSolver& rigid() { return *dynamic_cast<RigidSolver*>(world->find("rigid")); }
+struct SceneRun : test::SceneWorld {
+  explicit SceneRun(const std::string& text, const std::string& path = "rigid_defects.toml") : SceneWorld(text, path) {}
+  RigidSolver& rigid() { return solver<RigidSolver>("rigid"); }
 };
 
 std::string header(double duration, const std::string& rigid_extra, const std::string& gravity = "[0, 0, -9.81]") {

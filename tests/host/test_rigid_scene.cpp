@@ -20,6 +20,7 @@
 #include "rigid/urdf_loader.hpp"
 #include "scene/scene.hpp"
 #include "solvers/rigid/rigid_solver.hpp"
+#include "support/scene_world.hpp"
 #include "support/test_meshes.hpp"
 #include "world/world.hpp"
 
@@ -32,18 +33,9 @@ const std::string kShared = SPLATSIM_SHARED_DIR;
 const std::string kIiwa = kShared + "/data/robots/pybullet_kuka_iiwa/model.urdf";
 const std::string kAcrobot = kShared + "/data/robots/dm_control_acrobot/acrobot.xml";
 
-struct SceneRun {
-  Scene scene;
-  Plan plan;
-  Assets assets;
-  std::unique_ptr<World> world;
-  explicit SceneRun(const std::string& text, const std::string& path = "rigid_test.toml") {
-    scene = parse_scene(text, path);
-    plan = make_plan(scene, SolverRegistry::builtin());
-    assets = load_assets(scene);
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  RigidSolver& rigid() { return *dynamic_cast<RigidSolver*>(world->find("rigid")); }
+struct SceneRun : test::SceneWorld {
+  explicit SceneRun(const std::string& text, const std::string& path = "rigid_test.toml") : SceneWorld(text, path) {}
+  RigidSolver& rigid() { return solver<RigidSolver>("rigid"); }
 };
 
 std::string header(double duration, const std::string& rigid_extra = "", const std::string& gravity = "[0, 0, -9.81]") {

@@ -16,6 +16,7 @@
 #include "world/run.hpp"
 #include "world/world.hpp"
 
+#include "support/scene_world.hpp"
 using namespace splatsim;
 namespace fs = std::filesystem;
 
@@ -54,18 +55,9 @@ poisson_ratio = 0.3
 )";
 }
 
-struct SplatSetup {
-  Scene scene;
-  Assets assets;
-  Plan plan;
-  std::unique_ptr<World> world;
-  explicit SplatSetup(const std::string& text) {
-    scene = parse_scene(text, "splat_test.toml");
-    assets = load_assets(scene);
-    plan = make_plan(scene, SolverRegistry::builtin());
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  MpmSolver& mpm() { return *dynamic_cast<MpmSolver*>(world->find("mpm")); }
+struct SplatSetup : test::SceneWorld {
+  explicit SplatSetup(const std::string& text) : SceneWorld(text, "splat_test.toml") {}
+  MpmSolver& mpm() { return solver<MpmSolver>("mpm"); }
 };
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "plan/plan.hpp"
+#include "support/scene_world.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
@@ -41,18 +42,9 @@ density = 1000
 )" + (material_extra.empty() ? "youngs_modulus = 2e4\npoisson_ratio = 0.3\n" : material_extra);
 }
 
-struct SceneRun {
-  Scene scene;
-  Plan plan;
-  Assets assets;
-  std::unique_ptr<World> world;
-  explicit SceneRun(const std::string& text) {
-    scene = parse_scene(text, "test.toml");
-    plan = make_plan(scene, SolverRegistry::builtin());
-    assets = load_assets(scene);
-    world = std::make_unique<World>(scene, assets, plan);
-  }
-  MpmSolver& mpm() { return *dynamic_cast<MpmSolver*>(world->find("mpm")); }
+struct SceneRun : test::SceneWorld {
+  explicit SceneRun(const std::string& text) : SceneWorld(text, "test.toml") {}
+  MpmSolver& mpm() { return solver<MpmSolver>("mpm"); }
 };
 
 void centre_of_mass_velocity(const MpmSolver& s, double v[3]) {
