@@ -19,7 +19,6 @@ namespace splatsim {
 struct GridFace {
   mpm::GridNodes<Real, Device> nodes;  // (mass kg, velocity m/s x3) per node
   mpm::GridGeom<Real> geom;            // origin, dx, node counts, domain box
-  double max_node_mass = 0;            // kg, an upper bound (rest density x dx^3): sizes fixed-point quanta
 };
 
 // Particles of a particle solver (SPH, XPBD): positions, velocities, masses, radii.

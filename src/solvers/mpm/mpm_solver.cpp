@@ -179,9 +179,6 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   scatter_ = GridScatter(grid_);
   face_.nodes = grid_;
   face_.geom = geom_;
-  for (const MpmObjectInit& init : inits)
-    face_.max_node_mass = std::max(face_.max_node_mass,
-                                   mpm_spec(scene.objects[size_t(init.scene_index)]).material.density * dx * dx * dx);
   double max_v2 = 0;  // initial velocities set the first CFL step
   for (const MpmObjectInit& init : inits) {
     const Vec3d& v = scene.objects[static_cast<size_t>(init.scene_index)].velocity;
