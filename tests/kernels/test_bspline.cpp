@@ -9,15 +9,11 @@
 using namespace splatsim;
 using splatsim::test::TestExecSpace;
 
-TEST(Bspline, WeightsSumToOneGradientsToZeroFirstMomentZero) {
-  const int n = 10000;
-  Kokkos::View<double*, TestExecSpace> gx("gx", n);
-  auto hgx = Kokkos::create_mirror_view(gx);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> uni(0.5, 40.0);
-  for (int i = 0; i < n; ++i) hgx(i) = uni(rng);
-  Kokkos::deep_copy(gx, hgx);
-  Kokkos::View<double* [4], TestExecSpace> out("out", n);
+// nvcc: an extended __host__ __device__ lambda may not sit in a gtest TestBody (private), so
+// the device loops of these tests live in free functions.
+namespace {
+void weight_sums(const Kokkos::View<double*, TestExecSpace>& gx, const Kokkos::View<double* [4], TestExecSpace>& out) {
+  const int n = int(gx.extent(0));
   Kokkos::parallel_for(
       Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
         const mpm::Bspline1d<double> b = mpm::quadratic_bspline(gx(i));
@@ -27,6 +23,19 @@ TEST(Bspline, WeightsSumToOneGradientsToZeroFirstMomentZero) {
         out(i, 2) = b.w[0] * (0 - b.fx) + b.w[1] * (1 - b.fx) + b.w[2] * (2 - b.fx);
         out(i, 3) = (b.fx >= 0.5 && b.fx < 1.5 && b.w[0] >= 0 && b.w[1] >= 0 && b.w[2] >= 0) ? 1.0 : 0.0;
       });
+}
+}  // namespace
+
+TEST(Bspline, WeightsSumToOneGradientsToZeroFirstMomentZero) {
+  const int n = 10000;
+  Kokkos::View<double*, TestExecSpace> gx("gx", n);
+  auto hgx = Kokkos::create_mirror_view(gx);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.5, 40.0);
+  for (int i = 0; i < n; ++i) hgx(i) = uni(rng);
+  Kokkos::deep_copy(gx, hgx);
+  Kokkos::View<double* [4], TestExecSpace> out("out", n);
+  weight_sums(gx, out);
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   for (int i = 0; i < n; ++i) {
     EXPECT_NEAR(h(i, 0), 1.0, 1e-14);

@@ -193,6 +193,52 @@ TEST(CellList, RebuildAfterMovingReusesViewsAndMatches) {
   EXPECT_EQ(to_host(list.order), reference(g, xyz2, 0, 4000).order);
 }
 
+// nvcc: an extended __host__ __device__ lambda may not sit in a gtest TestBody (private), so
+// the device loops of these tests live in free functions.
+namespace {
+void fill_ranks(const Kokkos::View<double*, TestExecSpace>& a, const Kokkos::View<double* [3], TestExecSpace>& b,
+                const Kokkos::View<float* [3][3], TestExecSpace>& c) {
+  const int n = int(a.extent(0));
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
+        a(i) = i;
+        for (int r = 0; r < 3; ++r) {
+          b(i, r) = 10 * i + r;
+          for (int s = 0; s < 3; ++s) c(i, r, s) = float(100 * i + 10 * r + s);
+        }
+      });
+}
+
+template <class G, class I>
+void count_neighbours(const Pos& x, const G& g, const I& order, const I& start, double h2,
+                      const Kokkos::View<int*, TestExecSpace>& found) {
+  const int n = int(x.extent(0));
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int p) {
+        const int ci = g.axis_cell(0, x(p, 0)), cj = g.axis_cell(1, x(p, 1)), ck = g.axis_cell(2, x(p, 2));
+        int m = 0;
+        for (int i = ci - 1; i <= ci + 1; ++i)
+          for (int j = cj - 1; j <= cj + 1; ++j)
+            for (int k = ck - 1; k <= ck + 1; ++k) {
+              if (i < 0 || j < 0 || k < 0 || i >= g.n[0] || j >= g.n[1] || k >= g.n[2]) continue;
+              const int c = g.flat(i, j, k);
+              for (int s = start(c); s < start(c + 1); ++s) {
+                const int q = order(s);
+                double d2 = 0;
+                for (int a = 0; a < 3; ++a) d2 += (x(q, a) - x(p, a)) * (x(q, a) - x(p, a));
+                m += (q != p && d2 < h2);
+              }
+            }
+        found(p) = m;
+      });
+}
+
+void sort_on_device(const Kokkos::View<int*, TestExecSpace>& a, int m) {
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, 1), KOKKOS_LAMBDA(const int) { spatial::detail::sort_ints(a.data(), m); });
+}
+}  // namespace
+
 TEST(CellList, ApplyPermutationGathersRanksOneToThreeWithOffset) {
   const int n = 100, off = 10, m = 60;
   Kokkos::View<int*, TestExecSpace> perm("perm", m);
@@ -202,14 +248,7 @@ TEST(CellList, ApplyPermutationGathersRanksOneToThreeWithOffset) {
   Kokkos::View<double*, TestExecSpace> a("a", n);
   Kokkos::View<double* [3], TestExecSpace> b("b", n);
   Kokkos::View<float* [3][3], TestExecSpace> c("c", n);
-  Kokkos::parallel_for(
-      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
-        a(i) = i;
-        for (int r = 0; r < 3; ++r) {
-          b(i, r) = 10 * i + r;
-          for (int s = 0; s < 3; ++s) c(i, r, s) = float(100 * i + 10 * r + s);
-        }
-      });
+  fill_ranks(a, b, c);
   spatial::apply_permutation(TestExecSpace(), perm, a, off);
   spatial::apply_permutation(TestExecSpace(), perm, b, off);
   decltype(c) scratch("scratch", n);
@@ -239,24 +278,7 @@ TEST(CellList, TwentySevenCellWalkFindsEveryNeighbourWithinOneCell) {
   const auto order = list.order;
   const auto start = list.start;
   const double h2 = g.h * g.h;
-  Kokkos::parallel_for(
-      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int p) {
-        const int ci = g.axis_cell(0, x(p, 0)), cj = g.axis_cell(1, x(p, 1)), ck = g.axis_cell(2, x(p, 2));
-        int m = 0;
-        for (int i = ci - 1; i <= ci + 1; ++i)
-          for (int j = cj - 1; j <= cj + 1; ++j)
-            for (int k = ck - 1; k <= ck + 1; ++k) {
-              if (i < 0 || j < 0 || k < 0 || i >= g.n[0] || j >= g.n[1] || k >= g.n[2]) continue;
-              const int c = g.flat(i, j, k);
-              for (int s = start(c); s < start(c + 1); ++s) {
-                const int q = order(s);
-                double d2 = 0;
-                for (int a = 0; a < 3; ++a) d2 += (x(q, a) - x(p, a)) * (x(q, a) - x(p, a));
-                m += (q != p && d2 < h2);
-              }
-            }
-        found(p) = m;
-      });
+  count_neighbours(x, g, order, start, h2, found);
   const std::vector<int> got = to_host(found);
   long total = 0;
   for (int p = 0; p < n; ++p) {
@@ -283,8 +305,7 @@ TEST(CellList, SegmentSortOrdersSmallAndLargeSegments) {
     Kokkos::deep_copy(a, h);
     std::vector<int> expect(h.data(), h.data() + m);
     std::sort(expect.begin(), expect.end());
-    Kokkos::parallel_for(
-        Kokkos::RangePolicy<TestExecSpace>(0, 1), KOKKOS_LAMBDA(const int) { spatial::detail::sort_ints(a.data(), m); });
+    sort_on_device(a, m);
     EXPECT_EQ(to_host(a), expect) << "m = " << m;
   }
 }

@@ -58,9 +58,11 @@ TEST(FixedCorotated, PiolaMatchesFiniteDifferenceOfEnergy) {
   }
 }
 
-TEST(FixedCorotated, StressIsFiniteForDegenerateAndInvertedOnDevice) {
-  const int n = 4;
-  Kokkos::View<double*, TestExecSpace> out("out", n);
+// nvcc: an extended __host__ __device__ lambda may not sit in a gtest TestBody (private), so
+// the device loops of these tests live in free functions.
+namespace {
+void degenerate_stress_finite(const Kokkos::View<double*, TestExecSpace>& out) {
+  const int n = int(out.extent(0));
   Kokkos::parallel_for(
       Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int i) {
         Mat3<double> F = identity3<double>();
@@ -74,6 +76,13 @@ TEST(FixedCorotated, StressIsFiniteForDegenerateAndInvertedOnDevice) {
           for (int b = 0; b < 3; ++b) s += P(a, b);
         out(i) = kmath::isfinite(s) ? 1.0 : 0.0;
       });
+}
+}  // namespace
+
+TEST(FixedCorotated, StressIsFiniteForDegenerateAndInvertedOnDevice) {
+  const int n = 4;
+  Kokkos::View<double*, TestExecSpace> out("out", n);
+  degenerate_stress_finite(out);
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
   for (int i = 0; i < n; ++i) EXPECT_EQ(h(i), 1.0) << "case " << i;
   // The collapsed element pushes back: Psi(0) = 3 mu + lambda/2 > 0 and P(0) points to expansion.

@@ -20,6 +20,24 @@ Mat3<double> random_matrix(std::mt19937& rng, double spread) {
 }
 }  // namespace
 
+// nvcc: an extended __host__ __device__ lambda may not sit in a gtest TestBody (private), so
+// the device loops of these tests live in free functions.
+namespace {
+void rotation_errors(const Kokkos::View<double* [3][3], TestExecSpace>& F, const Kokkos::View<double*, TestExecSpace>& err) {
+  const int n = int(F.extent(0));
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int c) {
+        Mat3<double> f;
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) f(a, b) = F(c, a, b);
+        const Mat3<double> R = rotation_of(f);
+        const Mat3<double> Rs = polar_rotation(svd3(f));
+        // agreement, orthogonality and det +1 in one number
+        err(c) = frobenius(R - Rs) + frobenius(mul_abt(R, R) - identity3<double>()) + kmath::fabs(det(R) - 1.0);
+      });
+}
+}  // namespace
+
 TEST(Polar3, MatchesSvdRotationOnDevice) {
   std::mt19937 rng(99);
   const int n = 3000;
@@ -36,16 +54,7 @@ TEST(Polar3, MatchesSvdRotationOnDevice) {
       for (int b = 0; b < 3; ++b) hF(c, a, b) = f(a, b);
   }
   Kokkos::deep_copy(F, hF);
-  Kokkos::parallel_for(
-      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int c) {
-        Mat3<double> f;
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) f(a, b) = F(c, a, b);
-        const Mat3<double> R = rotation_of(f);
-        const Mat3<double> Rs = polar_rotation(svd3(f));
-        // agreement, orthogonality and det +1 in one number
-        err(c) = frobenius(R - Rs) + frobenius(mul_abt(R, R) - identity3<double>()) + kmath::fabs(det(R) - 1.0);
-      });
+  rotation_errors(F, err);
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), err);
   double worst = 0;
   for (int c = 0; c < n; ++c) worst = std::max(worst, h(c));

@@ -289,6 +289,20 @@ TEST(RigidBatch, FailuresReportedByIndexOthersUnaffected) {
 // Eight identical iiwa copies; a 10 N force along the link x axis at the last link of
 // instance 5 only: the seven others stay identical to the unforced reference and instance 5
 // matches ArticulationIntegrator with the same fext (link frame, [torque; force]).
+// nvcc: an extended __host__ __device__ lambda may not sit in a gtest TestBody (private), so
+// the device loops of these tests live in free functions.
+namespace {
+// The couplers' path: a wrench written into the batch's device View by a kernel.
+template <class V>
+void write_wrench_on_device(const V& fext, int off) {
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, 6), KOKKOS_LAMBDA(const int k) {
+        const double w[6] = {0, 0, 0.2, 10, 0, 0};
+        fext(off + k) = w[k];
+      });
+}
+}  // namespace
+
 TEST(RigidBatch, ExternalForceMovesOnlyItsInstance) {
   const ArticulationModel& m = iiwa();
   const Settings& s = kSettings[3];
@@ -320,11 +334,7 @@ TEST(RigidBatch, ExternalForceMovesOnlyItsInstance) {
   {
     auto fext = b.device_fext();
     const int off = b.instance(2).fext_off + 6 * last;
-    Kokkos::parallel_for(
-        Kokkos::RangePolicy<TestExecSpace>(0, 6), KOKKOS_LAMBDA(const int k) {
-          const double w[6] = {0, 0, 0.2, 10, 0, 0};
-          fext(off + k) = w[k];
-        });
+    write_wrench_on_device(fext, off);
     b.device_modified(Batch::Array::Fext);
   }
   b.set_state(2, c.q, c.v);
