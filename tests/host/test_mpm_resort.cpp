@@ -191,9 +191,7 @@ TEST(MpmResort, GuardNamesTheConstructionIndexAfterSorting) {
   ASSERT_LT(q, left.end);
   const int now = at[static_cast<size_t>(q)];
   ASSERT_EQ(r.mpm().original_index(now), q);
-  auto& x = r.mpm().particles().x;
-  const double nan = std::nan("");
-  Kokkos::parallel_for(Kokkos::RangePolicy<ExecSpace>(now, now + 1), KOKKOS_LAMBDA(int i) { x(i, 1) = nan; });
+  test::poison_y(r.mpm().particles().x, now);
   try {
     r.world->substep(1e-3);  // re-sorts first (the NaN particle moves to a border cell's slot)
     FAIL() << "a NaN position was not detected";

@@ -139,9 +139,7 @@ TEST(World, GuardNamesObjectParticleAndTime) {
   SceneRun r(scene_text("", "center = [0.3, 0.3, 0.3]"));
   r.world->advance_to(0.01);
   // A NaN position scatters nothing (its stencil is off the grid), so only particle 17 goes bad.
-  auto& x = r.mpm().particles().x;
-  const double nan = std::nan("");
-  Kokkos::parallel_for(Kokkos::RangePolicy<ExecSpace>(17, 18), KOKKOS_LAMBDA(int i) { x(i, 1) = nan; });
+  test::poison_y(r.mpm().particles().x, 17);
   try {
     r.world->substep(1e-3);
     FAIL() << "a NaN velocity was not detected";

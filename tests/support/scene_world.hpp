@@ -1,6 +1,7 @@
 #pragma once
 // A scene parsed from TOML text, planned, its assets loaded and its World built: the set-up of
 // every engine-level test. Tests add typed accessors for the solvers they look into.
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -27,5 +28,14 @@ struct SceneWorld {
     return *dynamic_cast<S*>(world->find(name));
   }
 };
+
+// Sets particle i's y coordinate to NaN on the device (a guard test's bad particle). A free
+// function: nvcc rejects extended lambdas inside a gtest body.
+template <class View>
+void poison_y(const View& x, int i) {
+  const double nan = std::nan("");
+  Kokkos::parallel_for(Kokkos::RangePolicy<typename View::execution_space>(i, i + 1),
+                       KOKKOS_LAMBDA(int k) { x(k, 1) = nan; });
+}
 
 }  // namespace splatsim::test
