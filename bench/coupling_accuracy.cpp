@@ -84,7 +84,7 @@ poisson_ratio = 0.3
       if (c.link_b == -1 || c.link_a == -1) impulse += c.impulse[0];
     time += dt;
   }
-  Result r{dx, softness_cells, mpm.particle_count(), world.steps(), 0, 0, 0};
+  Result r{dx, softness_cells, static_cast<long>(mpm.particle_count()), world.steps(), 0, 0, 0};
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.force_error = std::abs(impulse / time - expected) / expected;
   // Lowest particle over the box's top face (z = 0.12): > 0 a gap the band holds open, < 0 penetration.
