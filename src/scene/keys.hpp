@@ -75,6 +75,7 @@ class KeyRegistry {
   // Solvers this build left out: an object naming one gets the CMake option that builds it.
   void add_not_built(NotBuiltSolver s) { not_built_.push_back(std::move(s)); }
   const NotBuiltSolver* not_built(const std::string& solver) const { return find_not_built(not_built_, solver); }
+  const std::vector<NotBuiltSolver>& not_built_solvers() const { return not_built_; }
   const std::vector<TableKeys>& tables() const { return tables_; }
   const std::vector<ObjectKeys>& objects() const { return objects_; }
   const std::vector<MaterialKeys>& all_materials() const { return materials_; }

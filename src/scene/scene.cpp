@@ -315,6 +315,11 @@ Scene parse_scene(const std::string& toml_text, const std::string& path, const K
   Scene s;
   s.path = path;
   const Table root(&doc, "", path);
+  // A table of a solver this build left out ([rigid] without the rigid solver): say how to get it.
+  for (const NotBuiltSolver& nb : keys.not_built_solvers())
+    if (root.has(nb.name.c_str()))
+      root.fail(nb.name.c_str(), "this table belongs to a solver left out of this build: " +
+                                           solver_not_built_message(nb, keys.solvers()));
   root.allow_only(root_keys(keys));
   if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
   if (auto t = root.table("domain")) parse_domain(*t, s.domain);

@@ -97,5 +97,22 @@ TEST(BuildOptions, BuiltinRegistriesListWhatThisBuildLeftOut) {
   EXPECT_EQ(KeyRegistry::builtin().not_built("mpm") != nullptr, !SPLATSIM_WITH_MPM);
 }
 
+// The solver's own table ([mpm] in a build without MPM) fails the same way, before "unknown key".
+TEST(BuildOptions, TableOfASolverLeftOutNamesTheOption) {
+  KeyRegistry keys;
+  register_rigid_keys(keys);
+  keys.add_not_built(kNoMpm);
+  try {
+    parse_scene("[simulation]\nduration = 0.1\n[mpm]\ncell_size = 0.02\n", "table.toml", keys);
+    FAIL() << "parsed a table of a solver left out";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "mpm");
+    EXPECT_EQ(e.loc().line, 3);
+    const std::string msg = e.what();
+    EXPECT_TRUE(has(msg, "this table belongs to a solver left out of this build: solver 'mpm'")) << msg;
+    EXPECT_TRUE(has(msg, "rebuild with -DSPLATSIM_WITH_MPM=ON")) << msg;
+  }
+}
+
 }  // namespace
 }  // namespace splatsim
