@@ -105,7 +105,7 @@ KOKKOS_INLINE_FUNCTION void sort_ints(int* a, int m) {
 template <class View>
 void ensure_size(View& v, const char* label, int n) {  // host side: (re)allocates without initialising
   if (v.data() == nullptr || static_cast<int>(v.extent(0)) != n)
-    v = View(Kokkos::view_alloc(Kokkos::WithoutInitializing, label), static_cast<size_t>(n));
+    v = View(Kokkos::ViewAllocateWithoutInitializing(label), static_cast<size_t>(n));
 }
 }  // namespace detail
 
