@@ -4,9 +4,11 @@
 // in the list below; its scene keys, parsing, time step and kernels follow from the file.
 #include "kernels/mpm/materials/fixed_corotated.hpp"
 #include "kernels/mpm/materials/material.hpp"
+#include "kernels/mpm/materials/snow.hpp"
+#include "kernels/mpm/materials/von_mises.hpp"
 
 namespace splatsim {
 
-using MpmMaterials = mpm::MaterialList<mpm::FixedCorotated>;
+using MpmMaterials = mpm::MaterialList<mpm::FixedCorotated, mpm::VonMises, mpm::Snow>;
 
 }  // namespace splatsim
