@@ -197,5 +197,5 @@ TEST(SceneKeys, TypedAccessorsDefaultForScenesBuiltInCode) {
   EXPECT_THROW(make_mpm_material("fixed_corotated", 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.5}}),
                std::invalid_argument);
   EXPECT_THROW(make_mpm_material("fixed_corotated", 1000, {{"youngs_modulus", 1e5}}), std::invalid_argument);
-  EXPECT_THROW(make_mpm_material("sand", 1000, {}), std::invalid_argument);
+  EXPECT_THROW(make_mpm_material("no_such_material", 1000, {}), std::invalid_argument);  // unknown model
 }
