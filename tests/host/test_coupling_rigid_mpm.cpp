@@ -200,7 +200,8 @@ radius = 0.05
 material = { density = 3000 }
 )" + jelly("slab", "[0.2, 0.2, 0.05]", "[0.3, 0.3, 0.1]", "", 2e4, 30));
   const double dx = 0.02, radius = 0.05, top = 0.1;  // the slab's undeformed top
-  double late_speed = 0, z_mid = 0;
+  const double g = 9.81, max_dt = 1e-3;
+  double late_speed = 0, late_frame_speed = 0, z_mid = 0, z_prev = 0;
   V3 c;
   M3 R;
   for (int f = 1; f <= 20; ++f) {
@@ -208,9 +209,13 @@ material = { density = 3000 }
     r.rigid().link_pose(0, c, R);
     const V3 v = r.rigid().point_velocity(0, c);
     const double speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    const double frame_speed = std::abs(c[2] - z_prev) / 0.1;  // mean over the frame, what a viewer sees
     if (f == 10) z_mid = c[2];
     if (f > 10) late_speed = std::max(late_speed, speed);
-    std::printf("t = %.1f s: ball bottom %.4f m, speed %.2e m/s\n", r.world->time(), c[2] - radius, speed);
+    if (f > 12) late_frame_speed = std::max(late_frame_speed, frame_speed);
+    z_prev = c[2];
+    std::printf("t = %.1f s: ball bottom %.5f m, speed %.2e m/s, mean over the frame %.2e m/s\n", r.world->time(),
+                c[2] - radius, speed, frame_speed);
   }
   // Deepest particle inside the ball: the jelly holds it up at its surface, less than a cell deep.
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.mpm().particles().x);
@@ -223,7 +228,11 @@ material = { density = 3000 }
               std::abs(c[2] - z_mid));
   EXPECT_GT(deepest, -dx) << "penetration of the jelly into the ball";
   EXPECT_LT(std::abs(c[2] - z_mid) / 1.0, 1e-3) << "the ball neither sinks nor rises";
-  EXPECT_LT(late_speed, 1e-2) << "residual ringing (impact speed ~0.3 m/s)";
+  // Settled: from t = 1.2 s the ball moves less than 1 mm/s on average over every frame (impact
+  // speed ~0.3 m/s; measured: <= 0.57 mm/s, a slow steady rise of the ball). Within a frame its substep velocity chatters about zero by a fraction of g dt, the
+  // explicit coupling's signature (gravity acts for a substep before the jelly's impulse answers).
+  EXPECT_LT(late_frame_speed, 1e-3) << "the ball settles";
+  EXPECT_LT(late_speed, 0.5 * g * max_dt) << "substep chatter bounded by half of g dt";
   EXPECT_GT(c[2] - radius, top - 0.04) << "the ball rests on the slab, not sunk through it";
   EXPECT_LT(c[2] - radius, top + dx);
 }
