@@ -4,22 +4,37 @@
 
 namespace splatsim::mpm {
 
-// Index of the first particle in [begin, end) with a non-finite x, v, F or C; -1 if none.
-template <class Exec, class T, class Device>
+// Index of the first particle in [begin, end) (all of material Model) with a non-finite x, v,
+// C or deformation state (F, or J for the F-less materials); -1 if none.
+template <class Model, class Exec, class T, class Device>
 int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Device>& p) {
   const auto x = p.x;
   const auto v = p.v;
   const auto F = p.F;
+  const auto J = p.J;
+  const int j_begin = p.j_begin;
   const auto C = p.C;
   const int none = end;
   int first = none;
   Kokkos::parallel_reduce(
       "splatsim::mpm::first_nonfinite", Kokkos::RangePolicy<Exec>(exec, begin, end),
       KOKKOS_LAMBDA(const int pi, int& lo) {
+        const auto& Fv = F;  // captured outside the if constexpr (nvcc)
+        const auto& Jv = J;
+        const int jb = j_begin;
+        (void)Fv;
+        (void)Jv;
+        (void)jb;
         T s = T(0);
         for (int a = 0; a < 3; ++a) {
           s += x(pi, a) + v(pi, a);
-          for (int b = 0; b < 3; ++b) s += F(pi, a, b) + C(pi, a, b);
+          for (int b = 0; b < 3; ++b) s += C(pi, a, b);
+        }
+        if constexpr (kStoresF<Model>) {
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) s += Fv(pi, a, b);
+        } else {
+          s += Jv(pi - jb);
         }
         if (!kmath::isfinite(s) && pi < lo) lo = pi;
       },
@@ -27,23 +42,35 @@ int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Dev
   return first == none ? -1 : first;
 }
 
-// Total elastic energy sum_p V0 Psi(F_p), J.
+// Total elastic energy sum_p V0 Psi(F_p) (or Psi(J_p)), J.
 template <class Model, class Exec, class T, class Device>
 double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, Device>& p,
                       const typename Model::template Params<T>& mp) {
   const auto F = p.F;
+  const auto J = p.J;
+  const int j_begin = p.j_begin;
   const auto vol0 = p.vol0;
   const auto plastic = p.plastic;
   double e = 0;
   Kokkos::parallel_reduce(
       "splatsim::mpm::elastic_energy", Kokkos::RangePolicy<Exec>(exec, begin, end),
       KOKKOS_LAMBDA(const int pi, double& sum) {
-        Mat3<T> Fp;
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) Fp(a, b) = F(pi, a, b);
+        const auto& Fv = F;  // captured outside the if constexpr (nvcc)
+        const auto& Jv = J;
+        const int jb = j_begin;
+        (void)Fv;
+        (void)Jv;
+        (void)jb;
         T state[kStateArray<Model>] = {};
         for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
-        sum += double(vol0(pi) * Model::energy_density(mp, Fp, state));
+        if constexpr (kStoresF<Model>) {
+          Mat3<T> Fp;
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
+          sum += double(vol0(pi) * Model::energy_density(mp, Fp, state));
+        } else {
+          sum += double(vol0(pi) * Model::energy_density(mp, Jv(pi - jb), state));
+        }
       },
       e);
   return e;

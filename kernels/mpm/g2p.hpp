@@ -1,6 +1,7 @@
 #pragma once
-// Grid-to-particle: APIC velocity and affine matrix, advection, deformation update with the
-// material's return mapping, and the boundary clamp that keeps every particle on the grid.
+// Grid-to-particle: APIC velocity and affine matrix, advection, deformation update (F, or J for
+// the F-less materials) with the material's return mapping, and the boundary clamp that keeps
+// every particle on the grid.
 // Returns max |v|^2 over the particles for the next CFL step, or kNonFinite if any particle's
 // state is NaN/Inf (the driver then locates it with first_nonfinite()).
 #include "kernels/mpm/interpolate.hpp"
@@ -18,6 +19,8 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
   const auto x = p.x;
   const auto v = p.v;
   const auto F = p.F;
+  const auto J = p.J;
+  const int j_begin = p.j_begin;
   const auto C = p.C;
   T max_v2 = 0;
   Kokkos::parallel_reduce(
@@ -41,18 +44,35 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
           v(pi, a) = vp[a];
           check += xa + vp[a];
         }
-        Mat3<T> Fp;
-        for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) Fp(a, b) = F(pi, a, b);
         T state[kStateArray<Model>] = {};
         for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
-        const Mat3<T> Fn = Model::project(mp, (identity3<T>() + dt * Cp) * Fp, state);
+        // Both branches are captured above, outside the if constexpr (nvcc's extended lambdas).
+        const auto& Fv = F;
+        const auto& Jv = J;
+        const int jb = j_begin;
+        (void)Jv;
+        (void)jb;
+        if constexpr (kStoresF<Model>) {
+          Mat3<T> Fp;
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
+          const Mat3<T> Fn = Model::project(mp, (identity3<T>() + dt * Cp) * Fp, state);
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) {
+              Fv(pi, a, b) = Fn(a, b);
+              check += Fn(a, b);
+            }
+        } else {  // F-less (fluid): only the volume ratio, J <- J (1 + dt tr C) (Hu et al. 2018)
+          (void)Fv;
+          const T Jn = Model::project(mp, Jv(pi - jb) * (T(1) + dt * trace(Cp)), state);
+          Jv(pi - jb) = Jn;
+          check += Jn;
+        }
         for (int k = 0; k < Model::state_slots; ++k) plastic(pi, k) = state[k];
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) {
-            F(pi, a, b) = Fn(a, b);
             C(pi, a, b) = Cp(a, b);
-            check += Fn(a, b) + Cp(a, b);
+            check += Cp(a, b);
           }
         const T v2 = vp[0] * vp[0] + vp[1] * vp[1] + vp[2] * vp[2];
         const T value = kmath::isfinite(check) ? v2 : non_finite_flag<T>();

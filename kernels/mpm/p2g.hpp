@@ -2,6 +2,8 @@
 // MLS-MPM particle-to-grid: mass, APIC momentum and the MLS-fused stress impulse
 //   (mv)_i += N_i [ m v_p + (m C_p - dt V0 (4/dx^2) P F^T) (x_i - x_p) ]
 // scattered race-free through a ScatterView (duplicated per thread on OpenMP, atomic on GPUs).
+// P F^T is the Kirchhoff stress tau: from F for most materials, from J and C for the F-less ones
+// (materials/material.hpp, stores_F).
 #include "kernels/mpm/interpolate.hpp"
 
 namespace splatsim::mpm {
@@ -13,6 +15,8 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
   const auto x = p.x;
   const auto v = p.v;
   const auto F = p.F;
+  const auto J = p.J;
+  const int j_begin = p.j_begin;
   const auto C = p.C;
   const auto mass = p.mass;
   const auto vol0 = p.vol0;
@@ -26,20 +30,32 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
         if (!grid_coords(g, xp, gx)) return;
         const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]),
                            bz = quadratic_bspline(gx[2]);
-        Mat3<T> Fp, Cp;
+        Mat3<T> Cp;
         for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) {
-            Fp(a, b) = F(pi, a, b);
-            Cp(a, b) = C(pi, a, b);
-          }
+          for (int b = 0; b < 3; ++b) Cp(a, b) = C(pi, a, b);
         const T m = mass(pi);
         T state[kStateArray<Model>] = {};
         for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
-        Mat3<T> tau = Model::kirchhoff(mp, Fp, state);
-        if constexpr (Model::viscous) {  // Kelvin-Voigt: J eta (C + C^T)
-          const T je = det(Fp) * mp.eta;
+        Mat3<T> tau;
+        // Both branches are captured above, outside the if constexpr (nvcc's extended lambdas).
+        const auto& Fv = F;
+        const auto& Jv = J;
+        const int jb = j_begin;
+        (void)Jv;
+        (void)jb;
+        if constexpr (kStoresF<Model>) {
+          Mat3<T> Fp;
           for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) tau(a, b) += je * (Cp(a, b) + Cp(b, a));
+            for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
+          tau = Model::kirchhoff(mp, Fp, state);
+          if constexpr (Model::viscous) {  // Kelvin-Voigt: J eta (C + C^T)
+            const T je = det(Fp) * mp.eta;
+            for (int a = 0; a < 3; ++a)
+              for (int b = 0; b < 3; ++b) tau(a, b) += je * (Cp(a, b) + Cp(b, a));
+          }
+        } else {
+          (void)Fv;
+          tau = Model::kirchhoff(mp, Jv(pi - jb), Cp, state);
         }
         const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
         const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};

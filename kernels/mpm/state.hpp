@@ -9,7 +9,11 @@ template <class T, class Device>
 struct Particles {
   Kokkos::View<T* [3], Device> x;        // position, m
   Kokkos::View<T* [3], Device> v;        // velocity, m/s
+  // Kinematic state, only what each material needs (materials with stores_F come first):
+  // F for particles [0, F.extent(0)), J for the rest, particle pi at row pi - j_begin.
   Kokkos::View<T* [3][3], Device> F;     // elastic deformation gradient, -
+  Kokkos::View<T*, Device> J;            // volume ratio det F of the F-less materials (fluids), -
+  int j_begin = 0;                       // index of the first particle with a J row
   Kokkos::View<T* [3][3], Device> C;     // APIC affine velocity (grad v), 1/s
   Kokkos::View<T*, Device> mass;         // kg
   Kokkos::View<T*, Device> vol0;         // rest volume V0, m^3

@@ -16,6 +16,17 @@
 //                               Kirchhoff stress J eta (C + C^T) with C the APIC velocity gradient
 //   viscosity(v)                that eta from the key values (0: none), for the time step
 //                               (explicit diffusion: dt <= cfl dx^2 rho / (6 eta))
+// Optional traits (absent: the default in brackets), read through kStoresF / kGaussiansDeform:
+//   stores_F          [true] false: the material's only kinematic state is the volume ratio
+//                     J = det F (a fluid). Its particles get no F (Particles::J instead) and it
+//                     provides the J-form of the contract in place of the F-form above:
+//                       kirchhoff(p, J, C, s)   Kirchhoff stress from J and the APIC gradient C
+//                                               (its own viscous part included; `viscous` false)
+//                       project(p, J_trial, s)  after J_trial = J (1 + dt tr C) in G2P
+//                       energy_density(p, J, s)
+//   gaussians_deform  [true] false: its exported Gaussians keep their isotropic rest shape (the
+//                     radius of the particle's rest volume) instead of following F Sigma F^T
+//                     (fluids, whose F is not kept, and granular media, whose F is not a shape).
 // The driver launches each kernel once per range of one material, so the particle loops never
 // branch on the material; a particle's state is its row of Particles::plastic.
 #include "kernels/math/small_matrix.hpp"
@@ -38,6 +49,26 @@ struct MaterialKey {
 // Length of a kernel's register copy of a particle's state (at least 1: no empty arrays).
 template <class M>
 constexpr int kStateArray = M::state_slots > 0 ? M::state_slots : 1;
+
+namespace detail {
+// A trait's value where the material declares it (int beats long in overload resolution), else
+// the default. Plain SFINAE: no <type_traits> in device headers.
+template <class M>
+constexpr auto stores_F_of(int) -> decltype(bool(M::stores_F)) { return M::stores_F; }
+template <class M>
+constexpr bool stores_F_of(long) { return true; }
+template <class M>
+constexpr auto gaussians_deform_of(int) -> decltype(bool(M::gaussians_deform)) { return M::gaussians_deform; }
+template <class M>
+constexpr bool gaussians_deform_of(long) { return true; }
+}  // namespace detail
+
+// Whether particles of M keep a deformation gradient F (else only J).
+template <class M>
+constexpr bool kStoresF = detail::stores_F_of<M>(0);
+// Whether M's exported Gaussians are deformed by F (else the isotropic rest shape).
+template <class M>
+constexpr bool kGaussiansDeform = detail::gaussians_deform_of<M>(0);
 
 template <class... Ms>
 struct MaterialList {

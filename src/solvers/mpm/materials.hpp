@@ -4,12 +4,13 @@
 // in the list below; its scene keys, parsing, time step and kernels follow from the file.
 #include "kernels/mpm/materials/drucker_prager.hpp"
 #include "kernels/mpm/materials/fixed_corotated.hpp"
+#include "kernels/mpm/materials/fluid.hpp"
 #include "kernels/mpm/materials/material.hpp"
 #include "kernels/mpm/materials/snow.hpp"
 #include "kernels/mpm/materials/von_mises.hpp"
 
 namespace splatsim {
 
-using MpmMaterials = mpm::MaterialList<mpm::FixedCorotated, mpm::VonMises, mpm::Snow, mpm::DruckerPrager>;
+using MpmMaterials = mpm::MaterialList<mpm::FixedCorotated, mpm::VonMises, mpm::Snow, mpm::Fluid, mpm::DruckerPrager>;
 
 }  // namespace splatsim

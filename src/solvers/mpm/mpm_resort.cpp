@@ -65,7 +65,7 @@ void MpmSolver::permute_particles(const ExecSpace& exec, const Kokkos::View<int*
   };
   gather(particles_.x);
   gather(particles_.v);
-  gather(particles_.F);
+  gather_kinematic(exec, order);  // F and J, which cover a prefix and the rest of the particles
   gather(particles_.C);
   gather(particles_.mass);
   gather(particles_.vol0);
@@ -81,6 +81,20 @@ void MpmSolver::permute_particles(const ExecSpace& exec, const Kokkos::View<int*
   }
 }
 
+// F rows are particles [0, j_begin), J rows the particles from j_begin on; a permutation keeps
+// every particle in its object's range, so it maps each part onto itself.
+void MpmSolver::gather_kinematic(const ExecSpace& exec, const Kokkos::View<int*, Device>& order) {
+  const int jb = particles_.j_begin, n = particles_.size();
+  if (jb > 0) spatial::apply_permutation(exec, Kokkos::subview(order, Kokkos::make_pair(0, jb)), particles_.F);
+  if (n > jb) {  // J's rows are counted from j_begin: the same permutation, shifted
+    Kokkos::View<int*, Device> shifted(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::mpm::J_order"), n - jb);
+    Kokkos::parallel_for(
+        "splatsim::mpm::J_order", Kokkos::RangePolicy<ExecSpace>(exec, 0, n - jb),
+        KOKKOS_LAMBDA(const int k) { shifted(k) = order(jb + k) - jb; });
+    spatial::apply_permutation(exec, shifted, particles_.J);
+  }
+}
+
 std::size_t MpmSolver::resort_device_bytes() const {
   if (sort_every_ <= 0) return 0;
   const size_t n = static_cast<size_t>(particles_.size());
@@ -88,7 +102,7 @@ std::size_t MpmSolver::resort_device_bytes() const {
   for (const ObjectRange& o : objects_) largest_range = std::max(largest_range, static_cast<size_t>(o.end - o.begin));
   const size_t cells = static_cast<size_t>(geom_.n[0] - 1) * size_t(geom_.n[1] - 1) * size_t(geom_.n[2] - 1);
   // original index, sort order, cell keys and order of the largest range, counts and starts,
-  // and the transient gather scratch of the largest per-particle View (F or C).
+  // and the transient gather scratch of the largest per-particle View (C, n x 9).
   return (2 * n + 2 * largest_range + 2 * cells + 1) * sizeof(int) + n * 9 * sizeof(Real);
 }
 

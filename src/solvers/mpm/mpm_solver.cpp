@@ -76,15 +76,25 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   geom_.wall = wall_type(scene.domain.boundary);
   geom_.friction = Real(scene.domain.friction);
 
-  // Group objects by material, so each material's particles are contiguous.
+  // Group objects by material, so each material's particles are contiguous, and the materials
+  // that keep an F before the F-less ones (fluids), so F covers a prefix of the particles and J
+  // the rest: each particle stores only what its material needs.
+  const auto material_of = [&](const MpmObjectInit& init) {
+    return mpm_spec(scene.objects[size_t(init.scene_index)]).material.index;
+  };
+  const auto keeps_F = [](int material) {
+    return mpm::with_material_at(MpmMaterials{}, material, [](auto m) { return mpm::kStoresF<decltype(m)>; });
+  };
   std::stable_sort(inits.begin(), inits.end(), [&](const MpmObjectInit& a, const MpmObjectInit& b) {
-    return mpm_spec(scene.objects[size_t(a.scene_index)]).material.index <
-           mpm_spec(scene.objects[size_t(b.scene_index)]).material.index;
+    const int ma = material_of(a), mb = material_of(b);
+    if (keeps_F(ma) != keeps_F(mb)) return keeps_F(ma);
+    return ma < mb;
   });
-  size_t total = 0, total_tracers = 0;
+  size_t total = 0, total_tracers = 0, with_F = 0;
   bool any_ghost = false;
   for (const MpmObjectInit& init : inits) {
     total += init.particles.size();
+    if (keeps_F(material_of(init))) with_F += init.particles.size();
     total_tracers += init.gaussians.size();
     any_ghost = any_ghost || !init.ghost.empty();
   }
@@ -95,7 +105,9 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   const int n = static_cast<int>(total);
   particles_.x = decltype(particles_.x)("splatsim::mpm::x", n);
   particles_.v = decltype(particles_.v)("splatsim::mpm::v", n);
-  particles_.F = decltype(particles_.F)("splatsim::mpm::F", n);
+  particles_.F = decltype(particles_.F)("splatsim::mpm::F", with_F);
+  particles_.J = decltype(particles_.J)("splatsim::mpm::J", total - with_F);
+  particles_.j_begin = static_cast<int>(with_F);
   particles_.C = decltype(particles_.C)("splatsim::mpm::C", n);
   particles_.mass = decltype(particles_.mass)("splatsim::mpm::mass", n);
   particles_.vol0 = decltype(particles_.vol0)("splatsim::mpm::vol0", n);
@@ -109,6 +121,7 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   auto hx = Kokkos::create_mirror_view(particles_.x);
   auto hv = Kokkos::create_mirror_view(particles_.v);
   auto hF = Kokkos::create_mirror_view(particles_.F);
+  auto hJ = Kokkos::create_mirror_view(particles_.J);
   auto hm = Kokkos::create_mirror_view(particles_.mass);
   auto hV = Kokkos::create_mirror_view(particles_.vol0);
   auto hplastic = Kokkos::create_mirror_view(particles_.plastic);
@@ -123,19 +136,22 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     const MpmMaterialSpec& mat = mpm_spec(o).material;
     range.material = mat.index;
     range.material_values = mat.values;
+    range.stores_F = keeps_F(mat.index);
     range.wave_speed = mat.wave_speed();
     range.diffusivity = mat.viscosity() / mat.density;
     range.color = o.color;
     range.opacity = o.opacity;
     range.export_particles = inits[k].export_particles;
-    // SPEC 2.2: V0 = V_total / N, m = rho V0, F = I, v from the scene.
+    // SPEC 2.2: V0 = V_total / N, m = rho V0, F = I (or J = 1), v from the scene.
     const double v0 = inits[k].particle_volume;
     for (const Vec3d& q : inits[k].particles) {
       for (int a = 0; a < 3; ++a) {
         hx(p, a) = Real(q[a]);
         hv(p, a) = Real(o.velocity[a]);
-        for (int b = 0; b < 3; ++b) hF(p, a, b) = Real(a == b ? 1 : 0);
+        if (range.stores_F)
+          for (int b = 0; b < 3; ++b) hF(p, a, b) = Real(a == b ? 1 : 0);
       }
+      if (!range.stores_F) hJ(p - particles_.j_begin) = Real(1);
       hm(p) = Real(mat.density * v0);
       hV(p) = Real(v0);
       with_material(range, [&](auto m, const auto& params) {
@@ -169,6 +185,7 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
   Kokkos::deep_copy(particles_.x, hx);
   Kokkos::deep_copy(particles_.v, hv);
   Kokkos::deep_copy(particles_.F, hF);
+  Kokkos::deep_copy(particles_.J, hJ);
   Kokkos::deep_copy(particles_.mass, hm);
   Kokkos::deep_copy(particles_.vol0, hV);
   Kokkos::deep_copy(particles_.plastic, hplastic);
@@ -189,13 +206,14 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
 
 std::size_t MpmSolver::device_bytes() const {
   const size_t n = static_cast<size_t>(particles_.size());
-  const size_t per_particle = (3 + 3 + 9 + 9 + 2 + particles_.plastic.extent(1)) * sizeof(Real) + sizeof(int);
+  const size_t per_particle = (3 + 3 + 9 + 2 + particles_.plastic.extent(1)) * sizeof(Real) + sizeof(int);
+  const size_t kinematic = (particles_.F.span() + particles_.J.span()) * sizeof(Real);  // F or J, per material
   const size_t copies = static_cast<size_t>(ExecSpace().concurrency()) > 1 &&
                                 scatter_is_duplicated<GridScatter>::value
                             ? static_cast<size_t>(ExecSpace().concurrency())
                             : 0;
   const size_t tracer_bytes = static_cast<size_t>(tracers_.size()) * 12 * sizeof(Real) + driven_.device_bytes();
-  return n * per_particle + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes + resort_device_bytes();
+  return n * per_particle + kinematic + grid_.span() * sizeof(Real) * (1 + copies) + tracer_bytes + resort_device_bytes();
 }
 
 double MpmSolver::stable_dt(double cfl) const {
@@ -261,11 +279,13 @@ void MpmSolver::check(const StepContext& ctx) const {
   const double t = ctx.t_end(), dt = ctx.dt;
   const ExecSpace& exec = ctx.exec;
   for (const ObjectRange& o : objects_) {
-    const int bad = mpm::first_nonfinite(exec, o.begin, o.end, particles_);
+    const int bad = with_material(o, [&](auto m, const auto&) {
+      return mpm::first_nonfinite<decltype(m)>(exec, o.begin, o.end, particles_);
+    });
     if (bad < 0) continue;
     std::ostringstream os;
     os << "numerical failure: object '" << o.name << "' (mpm), particle " << (original_index(bad) - o.begin)
-       << ", has a non-finite position, velocity or deformation gradient at t = " << t
+       << ", has a non-finite position, velocity or deformation (F or J) at t = " << t
        << " s (last substep dt = " << dt << " s). Try a smaller simulation.max_dt or cfl.";
     throw NumericalError(os.str());
   }
@@ -278,6 +298,8 @@ void MpmSolver::append_state(StateFrame& frame) const {
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
   auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.v);
   auto hF = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.F);
+  auto hJ = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.J);
+  const int jb = particles_.j_begin;
   const std::vector<int> at = export_order();  // construction order, whatever the re-sorts did
   for (const ObjectRange& o : objects_) {
     ObjectState s;
@@ -289,10 +311,12 @@ void MpmSolver::append_state(StateFrame& frame) const {
     s.F.reserve(s.count * 9);
     for (int q = o.begin; q < o.end; ++q) {
       const int p = at[static_cast<size_t>(q)];
+      // An F-less material (fluid) writes the isotropic F = J^(1/3) I of its volume ratio.
+      const double iso = o.stores_F ? 0 : std::cbrt(static_cast<double>(hJ(p - jb)));
       for (int a = 0; a < 3; ++a) {
         s.x.push_back(hx(p, a));
         s.v.push_back(hv(p, a));
-        for (int b = 0; b < 3; ++b) s.F.push_back(hF(p, a, b));
+        for (int b = 0; b < 3; ++b) s.F.push_back(o.stores_F ? double(hF(p, a, b)) : (a == b ? iso : 0.0));
       }
     }
     frame.objects.push_back(std::move(s));
@@ -305,12 +329,21 @@ void MpmSolver::append_gaussians(GaussianCloud& cloud) const {
 }
 
 // Particles of objects that export them (shapes; splat objects with interior_gaussians), ghosts
-// never: isotropic rest Gaussians of the particle's volume, deformed by F, the object's colour.
+// never: isotropic rest Gaussians of the particle's volume, deformed by F where the material's
+// Gaussians deform (kGaussiansDeform; fluids and sand keep the rest sphere), the object's colour.
 void MpmSolver::append_particle_gaussians(GaussianCloud& cloud) const {
   const int n = particles_.size();
   Kokkos::View<float* [3], Device> log_scale("splatsim::mpm::export_scale", n);
   Kokkos::View<float* [4], Device> rot("splatsim::mpm::export_rot", n);
-  splat::particle_gaussians(ExecSpace(), particles_.F, particles_.vol0, log_scale, rot);
+  for (const ObjectRange& o : objects_) {
+    if (!o.export_particles) continue;
+    with_material(o, [&](auto m, const auto&) {
+      using M = decltype(m);
+      splat::particle_gaussians<mpm::kStoresF<M> && mpm::kGaussiansDeform<M>>(ExecSpace(), o.begin, o.end, particles_.F,
+                                                                            particles_.vol0, log_scale, rot);
+      return 0;
+    });
+  }
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
   auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
   auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
@@ -359,7 +392,7 @@ EnergyBudget MpmSolver::energy() const {
 void register_mpm_solver(SolverRegistry& registry) {
   SolverInfo info;
   info.name = "mpm";
-  info.description = "MLS-MPM with APIC transfers (elastic solids)";
+  info.description = "MLS-MPM with APIC transfers (solids and fluids)";
   info.effects = mpm_effects;
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
     return std::make_unique<MpmSolver>(scene, assets, prepare_mpm_objects(scene, assets, objects));

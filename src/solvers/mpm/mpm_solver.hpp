@@ -29,6 +29,7 @@ class MpmSolver final : public Solver {
     int begin = 0, end = 0;  // particle index range
     int material = 0;        // index in MpmMaterials (src/solvers/mpm/materials.hpp)
     std::vector<double> material_values;  // its scene keys, in the material's order
+    bool stores_F = true;    // its particles keep F (else J, at Particles::J row p - j_begin)
     double wave_speed = 0;   // m/s
     double diffusivity = 0;  // viscosity / density, m^2/s (0: not viscous)
     Vec3d color{0.8, 0.8, 0.8};
@@ -103,6 +104,7 @@ class MpmSolver final : public Solver {
   Kokkos::View<int*, Device> sort_order_;  // scratch of resort_particles
   spatial::CellList<Device> cells_;       // scratch of resort_particles
   void maybe_resort(const StepContext& ctx);
+  void gather_kinematic(const ExecSpace& exec, const Kokkos::View<int*, Device>& order);  // F and J rows
   std::size_t resort_device_bytes() const;  // cell list, order, original index, gather scratch
   Real max_v2_ = 0;
   bool timing_ = false;
