@@ -2,8 +2,8 @@
 // inside the cone after every return, the return is idempotent, tension goes to the apex, the
 // elastic region keeps the trial F bit for bit, the hardening state q grows by the plastic strain
 // with phi(q) as in the paper, the volume correction recovers the volume lost at the apex, and
-// tau = dPsi/dF F^T. The cone is checked in Kirchhoff stress from kirchhoff(), independently of
-// the strain-space return.
+// tau = dPsi/dF F^T, and the stress project() stores for P2G is that of the F it returns. The cone
+// is checked in Kirchhoff stress from stress_of(F), independently of the strain-space return.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,6 +30,7 @@ DP::Params<double> make(double phi_deg, double cohesion = 0, double h1 = 0, doub
 const DP::Params<double> kConst30 = make(30);
 const DP::Params<double> kKlar = make(35, 0, 9, 0.2, 10);      // the paper's hardening sand
 const DP::Params<double> kCohesive = make(30, 2000);          // c = 2 kPa
+const double* const kNoState = nullptr;                       // energy_density reads no state
 
 Mat3<double> rotation(double ax, double ay, double az, double angle) {
   const double n = std::sqrt(ax * ax + ay * ay + az * az);
@@ -48,8 +49,7 @@ double phi_of(const DP::Params<double>& p, double q) {  // the paper's law, inde
 
 // Drucker-Prager yield function in Kirchhoff stress (Pa): <= 0 on or inside the cone.
 double yield(const DP::Params<double>& p, const Mat3<double>& F, double q) {
-  const double state[2] = {q, 0};
-  const Mat3<double> tau = DP::kirchhoff(p, F, state);
+  const Mat3<double> tau = DP::stress_of(p, F);
   const double tr = trace(tau);
   const double dev = std::sqrt(std::max(0.0, ddot(tau, tau) - tr * tr / 3));
   const double phi = phi_of(p, q), sp = std::sin(phi);
@@ -71,7 +71,7 @@ Mat3<double> diag_exp(double a, double b, double c) { return diag3(std::exp(a), 
 TEST(DruckerPrager, StrainPathStaysOnOrInsideTheCone) {
   for (const DP::Params<double>* p : {&kConst30, &kKlar, &kCohesive}) {
     Mat3<double> F = identity3<double>();
-    double state[2];
+    double state[8];
     DP::init_state(*p, state);
     int plastic = 0, apex = 0;
     for (int step = 0; step < 400; ++step) {
@@ -91,6 +91,8 @@ TEST(DruckerPrager, StrainPathStaysOnOrInsideTheCone) {
       EXPECT_LE(yield(*p, F, q_before), 1e-9 * kE) << "step " << step;
       EXPECT_GE(state[0], q_before);  // q never decreases
       EXPECT_GT(det(F), 0.0);
+      // P2G's kirchhoff() reads the stress project() stored: that of the returned F.
+      EXPECT_LT(max_abs_diff(DP::kirchhoff(*p, F, state), DP::stress_of(*p, F)), 1e-9 * kE);
     }
     EXPECT_GT(plastic, 150);  // the path does yield (shear beyond the cone, then tension)
     EXPECT_GT(apex, 100);     // and the expansion reaches the apex
@@ -108,12 +110,12 @@ TEST(DruckerPrager, ReturnIsIdempotent) {
       const double vol = 0.02 * uni(rng);
       const Mat3<double> F = R1 * diag_exp(vol + 0.03 * uni(rng), vol + 0.03 * uni(rng), vol + 0.03 * uni(rng)) *
                              transpose(R2);
-      double s1[2] = {0.3 * (1 + uni(rng)), 0};
+      double s1[8] = {0.3 * (1 + uni(rng)), 0};
       const double q0 = s1[0];
       const Mat3<double> F1 = DP::project(*p, F, s1);
       const double dF = max_abs_diff(F1, F);
       cases[dF == 0 ? 0 : (std::abs(std::log(det(F1)) - 3 * DP::apex_strain(*p, phi_of(*p, q0))) < 1e-12 ? 2 : 1)]++;
-      double s2[2] = {s1[0], s1[1]};
+      double s2[8] = {s1[0], s1[1]};
       const Mat3<double> F2 = DP::project(*p, F1, s2);
       EXPECT_LT(max_abs_diff(F2, F1), 1e-12) << "trial " << trial;
       EXPECT_LT(std::abs(s2[0] - s1[0]), 1e-12);
@@ -130,7 +132,7 @@ TEST(DruckerPrager, CohesionlessTensionReturnsToTheApex) {
   const double tr = e[0] + e[1] + e[2];
   for (double beta : {1.0, 0.0, 0.5}) {
     const DP::Params<double> p = make(30, 0, 0, 0, 0, beta);
-    double state[2] = {0, 0};
+    double state[8] = {0, 0};
     const Mat3<double> F = DP::project(p, R1 * diag_exp(e[0], e[1], e[2]) * transpose(R2), state);
     // F_E = U V^T: a pure rotation, here R1 R2^T; no stress.
     EXPECT_LT(max_abs_diff(F, R1 * transpose(R2)), 1e-13);
@@ -142,14 +144,14 @@ TEST(DruckerPrager, CohesionlessTensionReturnsToTheApex) {
 
 TEST(DruckerPrager, CohesiveTensionReturnsToTheShiftedApex) {
   // With cohesion the apex is the hydrostatic tension c cot(phi): tau = c cot(phi) I there.
-  double state[2] = {0, 0};
+  double state[8] = {0, 0};
   const Mat3<double> F = DP::project(kCohesive, rotation(0, 1, 1, 0.4) * diag_exp(0.05, 0.02, 0.01), state);
   const Mat3<double> tau = DP::kirchhoff(kCohesive, F, state);
   const double pt = 2000 / std::tan(30 * kPi / 180);
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) EXPECT_NEAR(tau(a, b), a == b ? pt : 0.0, 1e-9 * pt);
   // A small tension below c cot(phi) is elastic: the sand holds it.
-  double s2[2] = {0, 0};
+  double s2[8] = {0, 0};
   const Mat3<double> small = diag_exp(1e-3, 0, 0);
   const Mat3<double> F2 = DP::project(kCohesive, small, s2);
   EXPECT_EQ(max_abs_diff(F2, small), 0.0);
@@ -166,7 +168,7 @@ TEST(DruckerPrager, InsideTheConeTheTrialIsKeptBitForBit) {
     const Mat3<double> R2 = rotation(uni(rng), uni(rng), uni(rng) + 1e-3, kPi * uni(rng));
     const Mat3<double> F = R1 * diag_exp(d[0] - m - 0.01, d[1] - m - 0.01, d[2] - m - 0.01) * transpose(R2);
     for (const DP::Params<double>* p : {&kConst30, &kKlar}) {
-      double state[2] = {0.25, 0};
+      double state[8] = {0.25, 0};
       const Mat3<double> out = DP::project(*p, F, state);
       EXPECT_EQ(max_abs_diff(out, F), 0.0);
       EXPECT_EQ(state[0], 0.25);
@@ -181,7 +183,7 @@ TEST(DruckerPrager, ConeReturnIsRadialKeepsVolumeAndLandsOnTheCone) {
   const double e[3] = {0.04 - 0.01, -0.01 - 0.01, -0.03 - 0.01};
   const Mat3<double> R1 = rotation(0.3, -1, 0.2, 1.1), R2 = rotation(2, 1, -1, -0.6);
   const Mat3<double> trial = R1 * diag_exp(e[0], e[1], e[2]) * transpose(R2);
-  double state[2] = {0, 0};
+  double state[8] = {0, 0};
   const Mat3<double> F = DP::project(kConst30, trial, state);
   EXPECT_NEAR(det(F), det(trial), 1e-14);                  // no plastic volume change
   EXPECT_NEAR(yield(kConst30, F, 0), 0.0, 1e-9 * kE);      // exactly on the cone
@@ -211,7 +213,7 @@ TEST(DruckerPrager, HardeningFollowsThePaper) {
   // A strain that yields at q = 0 (phi = 25) is inside the wider cone of hardened sand (q = 2:
   // phi = 35 + 8 e^-0.4 = 40.4 degrees) and is kept there.
   const Mat3<double> F = diag_exp(0.03 - 0.01, -0.005 - 0.01, -0.025 - 0.01);
-  double fresh[2] = {0, 0}, hardened[2] = {2, 0};
+  double fresh[8] = {0, 0}, hardened[8] = {2, 0};
   const Mat3<double> Ff = DP::project(kKlar, F, fresh);
   const Mat3<double> Fh = DP::project(kKlar, F, hardened);
   EXPECT_GT(max_abs_diff(Ff, F), 1e-4);
@@ -221,7 +223,7 @@ TEST(DruckerPrager, HardeningFollowsThePaper) {
   // Along the shear path of the first test, q is the sum of the returns' dgamma: it grows
   // monotonically and phi with it (q < 6).
   Mat3<double> G = identity3<double>();
-  double s[2] = {0, 0};
+  double s[8] = {0, 0};
   double last_phi = DP::friction_angle(kKlar, 0.0);
   for (int step = 0; step < 300; ++step) {
     Mat3<double> L = zero3<double>();
@@ -242,7 +244,7 @@ TEST(DruckerPrager, VolumeCorrectionRecoversTheVolumeLostAtTheApex) {
   const double third = 0.02;
   for (double beta : {1.0, 0.0}) {
     const DP::Params<double> p = make(30, 0, 0, 0, 0, beta);
-    double s[2] = {0, 0};
+    double s[8] = {0, 0};
     Mat3<double> F = DP::project(p, diag_exp(third / 2, third / 2, third / 2), s);  // in two steps:
     F = DP::project(p, diag_exp(third / 2, third / 2, third / 2) * F, s);            // v_c accumulates
     EXPECT_LT(max_abs_diff(F, identity3<double>()), 1e-14);
@@ -267,7 +269,6 @@ TEST(DruckerPrager, VolumeCorrectionRecoversTheVolumeLostAtTheApex) {
 TEST(DruckerPrager, KirchhoffIsEnergyDerivativeTimesFTransposed) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uni(-0.3, 0.3);
-  const double state[2] = {0, 0};
   for (int trial = 0; trial < 40; ++trial) {
     Mat3<double> F = identity3<double>();
     for (int a = 0; a < 3; ++a)
@@ -280,28 +281,28 @@ TEST(DruckerPrager, KirchhoffIsEnergyDerivativeTimesFTransposed) {
         Mat3<double> Fp = F, Fm = F;
         Fp(a, b) += h;
         Fm(a, b) -= h;
-        P(a, b) = (DP::energy_density(kConst30, Fp, state) - DP::energy_density(kConst30, Fm, state)) / (2 * h);
+        P(a, b) = (DP::energy_density(kConst30, Fp, kNoState) - DP::energy_density(kConst30, Fm, kNoState)) / (2 * h);
       }
-    EXPECT_LT(max_abs_diff(DP::kirchhoff(kConst30, F, state), mul_abt(P, F)), 1e-5 * (kMu + kLambda))
+    EXPECT_LT(max_abs_diff(DP::stress_of(kConst30, F), mul_abt(P, F)), 1e-5 * (kMu + kLambda))
         << "trial " << trial;
   }
 }
 
 // nvcc: no extended lambda in a gtest body; the device loop lives here.
 namespace {
-void project_on_device(const Kokkos::View<double* [9], TestExecSpace>& F, const Kokkos::View<double* [2], TestExecSpace>& s,
+void project_on_device(const Kokkos::View<double* [9], TestExecSpace>& F, const Kokkos::View<double* [8], TestExecSpace>& s,
                        const DP::Params<double>& p) {
   Kokkos::parallel_for(
       Kokkos::RangePolicy<TestExecSpace>(0, int(F.extent(0))), KOKKOS_LAMBDA(const int i) {
         Mat3<double> M;
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) M(a, b) = F(i, 3 * a + b);
-        double st[2] = {s(i, 0), s(i, 1)};
+        double st[8];
+        for (int k = 0; k < 8; ++k) st[k] = s(i, k);
         M = DP::project(p, M, st);
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) F(i, 3 * a + b) = M(a, b);
-        s(i, 0) = st[0];
-        s(i, 1) = st[1];
+        for (int k = 0; k < 8; ++k) s(i, k) = st[k];
       });
 }
 }  // namespace
@@ -309,7 +310,7 @@ void project_on_device(const Kokkos::View<double* [9], TestExecSpace>& F, const 
 TEST(DruckerPrager, DeviceReturnEqualsHost) {
   const int n = 64;
   Kokkos::View<double* [9], TestExecSpace> F("F", n);
-  Kokkos::View<double* [2], TestExecSpace> s("s", n);
+  Kokkos::View<double* [8], TestExecSpace> s("s", n);
   auto hF = Kokkos::create_mirror(F);  // own copies: a host-space mirror view would alias F
   auto hs = Kokkos::create_mirror(s);
   std::mt19937 rng(2);
@@ -329,11 +330,11 @@ TEST(DruckerPrager, DeviceReturnEqualsHost) {
     Mat3<double> M;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) M(a, b) = hF(i, 3 * a + b);
-    double st[2] = {hs(i, 0), hs(i, 1)};
+    double st[8];
+    for (int k = 0; k < 8; ++k) st[k] = hs(i, k);
     M = DP::project(kKlar, M, st);
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) EXPECT_NEAR(dF(i, 3 * a + b), M(a, b), 1e-14);
-    EXPECT_NEAR(ds(i, 0), st[0], 1e-14);
-    EXPECT_NEAR(ds(i, 1), st[1], 1e-14);
+    for (int k = 0; k < 8; ++k) EXPECT_NEAR(ds(i, k), st[k], 1e-14 * (k < 2 ? 1 : kE));
   }
 }

@@ -20,7 +20,10 @@
 //     apex throws away, v_c += beta tr e, is stored, and later compression uses it up first
 //     (e += v_c/3 before the cases above; cases I and III then reset v_c to 0), so sand that
 //     spread apart and comes back together is not pushed apart again (no volume gain).
-// State slots: [0] q (hardening state, log strain), [1] v_c (volume correction, >= 0).
+// State slots: [0] q (hardening state, log strain), [1] v_c (volume correction, >= 0),
+// [2..7] the Kirchhoff stress of the returned F_E (xx yy zz xy xz yz), which project() has from
+// its SVD anyway: P2G's kirchhoff() reads it instead of taking a second SVD per particle-step
+// (F changes only through project(); a fresh particle has F = I and tau = 0).
 // The return always rebuilds F = U diag(s_new) V^T with positive s_new, so an inverted trial
 // comes back un-inverted; a case-I trial with v_c = 0 and det F > 0 is returned bit for bit.
 // Exported Gaussians keep their rest shape: a grain's look does not stretch with the continuum.
@@ -42,7 +45,7 @@ struct DruckerPrager {
       {"volume_correction", "-", 0, 1, false, false, false, 1},
   };
   static constexpr int num_keys = 8;
-  static constexpr int state_slots = 2;
+  static constexpr int state_slots = 8;
   static constexpr bool viscous = false;
   static constexpr bool gaussians_deform = false;
 
@@ -53,14 +56,19 @@ struct DruckerPrager {
     T h2;              // hardening decay, per unit q
     T cohesion;        // Mohr-Coulomb cohesion c, Pa
     T beta;            // volume correction fraction
+    bool hardening;    // h1, h2 or h3 non-zero; else alpha0 and apex0 hold for every q
+    T alpha0, apex0;   // cone slope and apex strain of the constant friction angle h0
   };
   static double lame_mu(double E, double nu) { return E / (2 * (1 + nu)); }
   static double lame_lambda(double E, double nu) { return E * nu / ((1 + nu) * (1 - 2 * nu)); }
   template <class T>
   static Params<T> params(const double* v) {
     const double rad = 3.14159265358979323846 / 180;
-    return {T(lame_mu(v[0], v[1])), T(lame_lambda(v[0], v[1])), T(v[2] * rad), T(v[4] * rad), T(v[6] * rad),
-            T(v[5]), T(v[3]), T(v[7])};
+    Params<T> p{T(lame_mu(v[0], v[1])), T(lame_lambda(v[0], v[1])), T(v[2] * rad), T(v[4] * rad), T(v[6] * rad),
+                T(v[5]), T(v[3]), T(v[7]), v[4] != 0 || v[5] != 0 || v[6] != 0, T(0), T(0)};
+    p.alpha0 = alpha_of(p.h0);
+    p.apex0 = apex_strain(p, p.h0);
+    return p;
   }
   static double viscosity(const double*) { return 0; }
   static double wave_speed(const double* v, double density) {
@@ -69,8 +77,7 @@ struct DruckerPrager {
 
   template <class T>
   KOKKOS_INLINE_FUNCTION static void init_state(const Params<T>&, T* s) {
-    s[0] = T(0);
-    s[1] = T(0);
+    for (int k = 0; k < state_slots; ++k) s[k] = T(0);  // q, v_c, and tau(F = I) = 0
   }
 
   // Hencky strain of a singular value; the floor keeps a (never expected) collapsed or
@@ -105,27 +112,53 @@ struct DruckerPrager {
     return p.mu * (e0 * e0 + e1 * e1 + e2 * e2) + T(0.5) * p.lambda * tr * tr;
   }
 
+  // tau = U diag(2 mu eps + lambda tr eps) U^T from the SVD of F and its Hencky strain.
   template <class T>
-  KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>& p, const Mat3<T>& F, const T*) {
-    const Svd3<T> d = svd3(F);
-    T e[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
-    const T lt = p.lambda * (e[0] + e[1] + e[2]);
+  KOKKOS_INLINE_FUNCTION static Mat3<T> stress(const Params<T>& p, const Mat3<T>& U, const T* eps) {
+    const T lt = p.lambda * (eps[0] + eps[1] + eps[2]);
+    const T t[3] = {T(2) * p.mu * eps[0] + lt, T(2) * p.mu * eps[1] + lt, T(2) * p.mu * eps[2] + lt};
     Mat3<T> tau;
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) {
-        T sum = T(0);
-        for (int k = 0; k < 3; ++k) sum += d.U(a, k) * (T(2) * p.mu * e[k] + lt) * d.U(b, k);
-        tau(a, b) = sum;
+      for (int b = a; b < 3; ++b) {
+        tau(a, b) = U(a, 0) * t[0] * U(b, 0) + U(a, 1) * t[1] * U(b, 1) + U(a, 2) * t[2] * U(b, 2);
+        tau(b, a) = tau(a, b);
       }
     return tau;
+  }
+  // The Kirchhoff stress of any F (tests, diagnostics); P2G uses the cached one below.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> stress_of(const Params<T>& p, const Mat3<T>& F) {
+    const Svd3<T> d = svd3(F);
+    const T e[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
+    return stress(p, d.U, e);
+  }
+
+  // Kirchhoff stress of the particle's F for P2G: the one project() stored with it.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>&, const Mat3<T>&, const T* s) {
+    Mat3<T> tau;
+    tau(0, 0) = s[2]; tau(1, 1) = s[3]; tau(2, 2) = s[4];
+    tau(0, 1) = tau(1, 0) = s[5];
+    tau(0, 2) = tau(2, 0) = s[6];
+    tau(1, 2) = tau(2, 1) = s[7];
+    return tau;
+  }
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static void store_stress(const Mat3<T>& tau, T* s) {
+    s[2] = tau(0, 0); s[3] = tau(1, 1); s[4] = tau(2, 2);
+    s[5] = tau(0, 1); s[6] = tau(0, 2); s[7] = tau(1, 2);
   }
 
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> project(const Params<T>& p, const Mat3<T>& F_trial, T* state) {
     const Svd3<T> d = svd3(F_trial);
     const T eps[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
-    const T phi = friction_angle(p, state[0]);
-    const T apex = apex_strain(p, phi);
+    T alpha = p.alpha0, apex = p.apex0;
+    if (p.hardening) {
+      const T phi = friction_angle(p, state[0]);
+      alpha = alpha_of(phi);
+      apex = apex_strain(p, phi);
+    }
     const T vc = state[1];
     T e[3];
     for (int k = 0; k < 3; ++k) e[k] = eps[k] - apex + vc / T(3);
@@ -139,9 +172,12 @@ struct DruckerPrager {
       const T m = tr / T(3);
       const T h[3] = {e[0] - m, e[1] - m, e[2] - m};
       const T hn = kmath::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
-      const T dgamma = hn + alpha_of(phi) * (T(3) * p.lambda + T(2) * p.mu) / (T(2) * p.mu) * tr;
+      const T dgamma = hn + alpha * (T(3) * p.lambda + T(2) * p.mu) / (T(2) * p.mu) * tr;
       if (dgamma <= T(0)) {  // case I: inside the cone
-        if (vc == T(0) && d.s[2] > T(0)) return F_trial;
+        if (vc == T(0) && d.s[2] > T(0)) {
+          store_stress(stress(p, d.U, eps), state);
+          return F_trial;
+        }
         for (int k = 0; k < 3; ++k) out[k] = e[k] + apex;
       } else {  // case III: back onto the cone along the deviatoric direction
         const T f = dgamma / hn;
@@ -151,6 +187,7 @@ struct DruckerPrager {
     }
     const T dq0 = eps[0] - out[0], dq1 = eps[1] - out[1], dq2 = eps[2] - out[2];
     state[0] += kmath::sqrt(dq0 * dq0 + dq1 * dq1 + dq2 * dq2);
+    store_stress(stress(p, d.U, out), state);
     const T s[3] = {kmath::exp(out[0]), kmath::exp(out[1]), kmath::exp(out[2])};
     Mat3<T> Fn;
     for (int a = 0; a < 3; ++a)
