@@ -11,7 +11,7 @@
 // over T = 0.84 ... 2.5 is the one the test (tests/host/test_mpm_fluid.cpp) bounds by 5 %. For a
 // series of cell sizes and CFL numbers we report those errors, the error without the shift and
 // the wall time per simulated second.
-// Usage: bench_mpm_accuracy_dambreak [--csv FILE] [--cells 8,12,16,24,32] [--cfl 0.2,0.4,0.6]
+// Usage: bench_mpm_accuracy_dambreak [--csv FILE] [--cells 8,12,16,24] [--cfl 0.2,0.4,0.6]
 //        [--curve] (print Z(T) of every run)
 #include <algorithm>
 #include <chrono>
@@ -129,7 +129,7 @@ std::vector<double> parse_list(const char* s) {
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   std::string csv = "bench_mpm_accuracy_dambreak.csv";
-  std::vector<double> cells = {8, 12, 16, 24, 32}, cfls = {0.2, 0.4, 0.6};
+  std::vector<double> cells = {8, 12, 16, 24}, cfls = {0.2, 0.4, 0.6};
   bool curve = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];

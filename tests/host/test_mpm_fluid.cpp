@@ -83,9 +83,16 @@ TEST(FluidMaterial, PressureIsTheEnergysDerivativeAndViscosityIsDeviatoric) {
     }
     EXPECT_GT(mpm::Fluid::pressure(p, 0.99), 0.0);
     EXPECT_LT(mpm::Fluid::pressure(p, 1.01), 0.0);
+    // Whole-number gamma takes the multiplication path: the same as pow.
+    EXPECT_EQ(p.igamma, static_cast<int>(gamma));
+    for (double J : {0.93, 1.0001, 1.2})
+      EXPECT_NEAR(mpm::Fluid::pressure(p, J), 2e6 / gamma * (std::pow(J, -gamma) - 1), 1e-12 * 2e6);
     // Small compression: p ~ K (1 - J) for any gamma.
     EXPECT_NEAR(mpm::Fluid::pressure(p, 1 - 1e-5), 2e6 * 1e-5, 2e6 * 1e-5 * 1e-3 * gamma);
   }
+  const auto q = fluid_params(2e6, 6.5, 0);  // a fractional gamma goes through pow
+  EXPECT_EQ(q.igamma, 0);
+  EXPECT_NEAR(mpm::Fluid::pressure(q, 0.97), 2e6 / 6.5 * (std::pow(0.97, -6.5) - 1), 1e-9);
   const auto p = fluid_params(2e6, 7, 0.5);
   Mat3<double> C;
   const double c[3][3] = {{0.3, -1.2, 0.5}, {2.0, -0.7, 0.1}, {0.4, 0.9, 1.1}};

@@ -33,10 +33,13 @@ struct Fluid {
     T bulk;       // K, Pa
     T gamma;      // Tait exponent
     T eta;        // dynamic viscosity, Pa s
+    int igamma;   // gamma when it is a whole number (water's 7, the linear 1), else 0: J^-gamma by
+                  // multiplications instead of pow (the same for every particle of the range)
   };
   template <class T>
   static Params<T> params(const double* v) {
-    return {T(v[0]), T(v[1]), T(v[2])};
+    const int n = static_cast<int>(v[1]);
+    return {T(v[0]), T(v[1]), T(v[2]), double(n) == v[1] ? n : 0};
   }
   static double viscosity(const double* v) { return v[2]; }
   // Sound speed at rest, sqrt(K / rho0) (it grows as J^((1 - gamma) / 2) under compression; the
@@ -46,10 +49,22 @@ struct Fluid {
   template <class T>
   KOKKOS_INLINE_FUNCTION static void init_state(const Params<T>&, T*) {}
 
+  // J^-gamma.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static T inverse_power(const Params<T>& p, T J) {
+    if (p.igamma > 0) {
+      T r = T(1), b = T(1) / J;
+      for (int e = p.igamma; e > 0; e >>= 1, b *= b)
+        if (e & 1) r *= b;
+      return r;
+    }
+    return kmath::pow(J, -p.gamma);
+  }
+
   // Pressure from the equation of state, Pa (positive in compression).
   template <class T>
   KOKKOS_INLINE_FUNCTION static T pressure(const Params<T>& p, T J) {
-    return p.bulk / p.gamma * (kmath::pow(J, -p.gamma) - T(1));
+    return p.bulk / p.gamma * (inverse_power(p, J) - T(1));
   }
 
   // Stored energy per rest volume, Psi(J) with dPsi/dJ = -p(J), Psi(1) = 0:
