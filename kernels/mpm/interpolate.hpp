@@ -20,22 +20,35 @@ template <class T, class Grid>
 KOKKOS_INLINE_FUNCTION void interpolate_apic(const Grid& grid, const GridGeom<T>& g, const T gx[3], T v[3],
                                              Mat3<T>& C) {
   const Bspline1d<T> bx = quadratic_bspline(gx[0]), by = quadratic_bspline(gx[1]), bz = quadratic_bspline(gx[2]);
+  // Separable sums: with w = wx_i wy_j wz_k and d = ((i - fx), (j - fy), (k - fz)) dx, each (i, j)
+  // row of three z-nodes gives r = sum_k wz_k v_k and q = sum_k wz_k d_k v_k, and then
+  // v += wij r, B(:, 0) += wij d_i r, B(:, 1) += wij d_j r, B(:, 2) += wij q.
+  T wdz[3];
+  for (int k = 0; k < 3; ++k) wdz[k] = bz.w[k] * ((T(k) - bz.fx) * g.dx);
   v[0] = v[1] = v[2] = T(0);
   Mat3<T> B = zero3<T>();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) {
-        const T w = bx.w[i] * by.w[j] * bz.w[k];
-        const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
-        const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
+  for (int i = 0; i < 3; ++i) {
+    const T di = (T(i) - bx.fx) * g.dx;
+    for (int j = 0; j < 3; ++j) {
+      const T dj = (T(j) - by.fx) * g.dx;
+      const T wij = bx.w[i] * by.w[j];
+      const int row = g.flat(bx.base + i, by.base + j, bz.base);  // nodes row, row + 1, row + 2 along z
+      T r[3] = {T(0), T(0), T(0)}, q[3] = {T(0), T(0), T(0)};
+      for (int k = 0; k < 3; ++k)
         for (int a = 0; a < 3; ++a) {
-          const T wv = w * grid(node, a + 1);
-          v[a] += wv;
-          B(a, 0) += wv * d[0];
-          B(a, 1) += wv * d[1];
-          B(a, 2) += wv * d[2];
+          const T gv = grid(row + k, a + 1);
+          r[a] += bz.w[k] * gv;
+          q[a] += wdz[k] * gv;
         }
+      for (int a = 0; a < 3; ++a) {
+        const T wr = wij * r[a];
+        v[a] += wr;
+        B(a, 0) += di * wr;
+        B(a, 1) += dj * wr;
+        B(a, 2) += wij * q[a];
       }
+    }
+  }
   C = (T(4) * g.inv_dx * g.inv_dx) * B;
 }
 

@@ -59,17 +59,27 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
         }
         const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
         const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};
+        // The affine term is separable: affine (x_i - x_p) = sum over axes c of affine(:, c) times
+        // (index_c - f_c) dx, so each node adds three precomputed vectors instead of a 3x3 product.
+        T ax[3][3], ay[3][3], az[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int a = 0; a < 3; ++a) {
+            ax[i][a] = affine(a, 0) * ((T(i) - bx.fx) * g.dx);
+            ay[i][a] = affine(a, 1) * ((T(i) - by.fx) * g.dx);
+            az[i][a] = affine(a, 2) * ((T(i) - bz.fx) * g.dx);
+          }
         auto acc = grid.access();
         for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j)
+          for (int j = 0; j < 3; ++j) {
+            const T wij = bx.w[i] * by.w[j];
+            const T base[3] = {mv[0] + ax[i][0] + ay[j][0], mv[1] + ax[i][1] + ay[j][1], mv[2] + ax[i][2] + ay[j][2]};
+            const int row = g.flat(bx.base + i, by.base + j, bz.base);  // nodes row, row + 1, row + 2 along z
             for (int k = 0; k < 3; ++k) {
-              const T w = bx.w[i] * by.w[j] * bz.w[k];
-              const T d[3] = {(T(i) - bx.fx) * g.dx, (T(j) - by.fx) * g.dx, (T(k) - bz.fx) * g.dx};
-              const int node = g.flat(bx.base + i, by.base + j, bz.base + k);
-              acc(node, 0) += w * m;
-              for (int a = 0; a < 3; ++a)
-                acc(node, a + 1) += w * (mv[a] + affine(a, 0) * d[0] + affine(a, 1) * d[1] + affine(a, 2) * d[2]);
+              const T w = wij * bz.w[k];
+              acc(row + k, 0) += w * m;
+              for (int a = 0; a < 3; ++a) acc(row + k, a + 1) += w * (base[a] + az[k][a]);
             }
+          }
       });
 }
 
