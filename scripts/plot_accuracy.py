@@ -1,7 +1,7 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plots error against run time from the accuracy benches' CSVs (docs/bench_*_accuracy*.csv)
 into docs/accuracy_<name>.png, one figure per bench, one line per series.
-Usage: python3 scripts/plot_accuracy.py [docs-dir]   (needs Debian's python3-matplotlib)"""
+Usage: /usr/bin/python3 scripts/plot_accuracy.py [docs-dir]   (Debian's python3 with python3-matplotlib)"""
 import csv
 import os
 import sys
@@ -27,9 +27,12 @@ PLOTS = [
      "seconds_per_sim_s", "wall time per simulated second (s)", "runout_error_rel",
      "|runout - published| / published", "cfl", "cfl = {}", "dx", None),
     ("bench_mpm_accuracy_dambreak.csv", "mpm_dambreak", "MPM fluid: dam-break front (Martin & Moyce 1952)",
-     "seconds_per_sim_s", "wall time per simulated second (s)", "front_error_rel",
-     "max |x_front - experiment| / experiment", "cfl", "cfl = {}", "dx", None),
+     "seconds_per_simulated_second", "wall time per simulated second (s)", "max_front_error_rel",
+     "max |x_front - experiment| / experiment", "cfl", "cfl = {}", "cells_per_a", None),
 ]
+
+
+LABELS = {"dx": "Δx", "dx_m": "Δx", "dt_s": "Δt", "cells_per_a": "a/Δx"}
 
 
 def key(row, col):
@@ -59,7 +62,7 @@ def main():
             ax.plot(xs, ys, marker="o", label=sfmt.format(*s))
             if lc:
                 for x, y, r in zip(xs, ys, rs):
-                    ax.annotate(f"{lc}={float(r[lc]):g}", (x, y), textcoords="offset points", xytext=(4, 4),
+                    ax.annotate(f"{LABELS.get(lc, lc)}={float(r[lc]):g}", (x, y), textcoords="offset points", xytext=(4, 4),
                                 fontsize=7)
         ax.set_xscale("log")
         ax.set_yscale("log")
