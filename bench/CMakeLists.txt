@@ -6,6 +6,8 @@ if(SPLATSIM_WITH_MPM)
   target_link_libraries(bench_mpm_accuracy_bar PRIVATE splatsim_core)
   add_executable(bench_mpm_accuracy_dambreak mpm_accuracy_dambreak.cpp)
   target_link_libraries(bench_mpm_accuracy_dambreak PRIVATE splatsim_core)
+  add_executable(bench_mpm_accuracy_sand mpm_accuracy_sand.cpp)
+  target_link_libraries(bench_mpm_accuracy_sand PRIVATE splatsim_core)
 endif()
 if(SPLATSIM_HAVE_COUPLER_sdf_impulse)  # the coupler and both its solvers
   add_executable(bench_coupling_accuracy coupling_accuracy.cpp)

@@ -3,6 +3,7 @@
 // Usage: bench_mpm_throughput [--sizes 10000,100000,1000000] [--runs 5] [--csv FILE]
 //        [--sort-every N] (re-sort period, default the solver's; 0 never)
 //        [--shuffle] (particles start in random order, as after long mixing)
+//        [--material NAME] (default fixed_corotated; others with their default keys)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,7 +24,7 @@
 using namespace splatsim;
 
 namespace {
-Scene block_scene(long target_particles, double dx, double spacing) {
+Scene block_scene(long target_particles, double dx, double spacing, const std::string& material) {
   // Poisson-disk at 0.43 dx gives ~8 particles per cell; size the cube for the target count.
   const double ppc_estimate = 8.0;
   const double cells_side = std::cbrt(static_cast<double>(target_particles) / ppc_estimate);
@@ -41,7 +42,10 @@ Scene block_scene(long target_particles, double dx, double spacing) {
   o.shape.kind = ShapeKind::Box;
   o.shape.center = {0.5 * s.domain.max[0], 0.5 * s.domain.max[1], 0.5 * side + dx};
   o.shape.size = {side, side, side};
-  set_mpm_spec(o, {make_mpm_material("fixed_corotated", 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}})});
+  if (material == "fixed_corotated")
+    set_mpm_spec(o, {make_mpm_material(material, 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}})});
+  else  // another material with its default keys (sand: E = 3.537e5 Pa, its own wave speed)
+    set_mpm_spec(o, {make_mpm_material(material, 1000, {})});
   o.sample_spacing = spacing;
   s.objects.push_back(o);
   return s;
@@ -56,6 +60,7 @@ int main(int argc, char** argv) {
   double spacing = 0.43;
   int sort_every = -1;
   bool shuffle = false;
+  std::string material = "fixed_corotated";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) {
       sizes.clear();
@@ -70,6 +75,8 @@ int main(int argc, char** argv) {
       sort_every = std::stoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--shuffle")) {
       shuffle = true;
+    } else if (!std::strcmp(argv[i], "--material") && i + 1 < argc) {
+      material = argv[++i];
     } else if (!std::strcmp(argv[i], "--spacing") && i + 1 < argc) {
       spacing = std::stod(argv[++i]);
     }
@@ -77,13 +84,13 @@ int main(int argc, char** argv) {
   std::ofstream out(csv);
   out << "backend,precision,threads,particles,particles_per_cell,grid_nodes,substeps_per_run,runs,"
          "median_particle_steps_per_s,min_particle_steps_per_s,max_particle_steps_per_s\n";
-  std::printf("backend %s, %s, concurrency %d, sort_every %s%s\n", exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
+  std::printf("material %s, backend %s, %s, concurrency %d, sort_every %s%s\n", material.c_str(), exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
               ExecSpace().concurrency(), sort_every < 0 ? "default" : std::to_string(sort_every).c_str(),
               shuffle ? ", shuffled start" : "");
   std::printf("%10s %6s %10s %8s %16s %16s\n", "particles", "ppc", "grid", "steps", "median p-steps/s", "range");
   const double dx = 0.01;
   for (long target : sizes) {
-    const Scene scene = block_scene(target, dx, spacing);
+    const Scene scene = block_scene(target, dx, spacing, material);
     const Plan plan = make_plan(scene, SolverRegistry::builtin());
     const Assets assets = load_assets(scene);
     World world(scene, assets, plan);
