@@ -342,10 +342,10 @@ TEST(MpmFluid, DamBreakFrontFollowsMartinMoyce) {
 // release from J = 1 has decayed (kinetic energy below 2e-3 of the potential). rho h is the
 // column's mass per floor area, so the target holds however much the water compressed.
 // Measured: 5.4 % below rho g h. The issue asks for 2 %, which this J-based measure does not
-// reach: J, integrated from tr C, drifts from the particles' real volume where they pile onto
-// the floor (particles reaching the wall are clamped and their weight goes straight into the
-// wall nodes), so the bottom layer's J-pressure keeps falling, to -18 % at 1 s and -25 % at
-// 1.5 s (docs/accuracy.md). The bound asserted here, 8 %, is the state of the method, not the goal.
+// reach: J, integrated from tr C, drifts from the particles' real volume (the column's top sinks
+// 4.5 % in 1.5 s while sum V0 J stays within 0.1 %, as particles pile into the wall planes where
+// the domain clamp holds them), so the bottom layer's J-pressure keeps falling, to -18 % at 1 s
+// and -24 % at 1.5 s (docs/accuracy.md). The bound asserted here, 8 %, is the state of the method, not the goal.
 TEST(MpmFluid, HydrostaticPressureAtTheBottom) {
   const double h = 0.2, dx = 0.01, rho = 1000;
   const std::string text = R"(
