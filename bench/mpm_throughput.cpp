@@ -44,6 +44,8 @@ Scene block_scene(long target_particles, double dx, double spacing, const std::s
   o.shape.size = {side, side, side};
   if (material == "fixed_corotated")
     set_mpm_spec(o, {make_mpm_material(material, 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}})});
+  else if (material == "von_mises")  // the jelly's moduli; yield 1e4 Pa: the resting block stays elastic
+    set_mpm_spec(o, {make_mpm_material(material, 1000, {{"youngs_modulus", 1e5}, {"poisson_ratio", 0.3}, {"yield_stress", 1e4}})});
   else  // another material with its default keys (sand: E = 3.537e5 Pa, its own wave speed)
     set_mpm_spec(o, {make_mpm_material(material, 1000, {})});
   o.sample_spacing = spacing;
