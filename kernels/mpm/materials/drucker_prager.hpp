@@ -17,7 +17,8 @@
 //     the apex in case II), friction angle phi(q) = h0 + (h1 q - h3) exp(-h2 q) (degrees; the
 //     key friction_angle is h0; h1 = h2 = h3 = 0: a constant friction angle)
 //   volume correction (Tampubolon et al. 2017, Sec. 4.3.3): the log-volume a return to the
-//     apex throws away, v_c += beta tr e, is stored, and later compression uses it up first
+//     apex throws away, v_c += beta (tr eps - 3 p_t/(3K)), is stored (>= 0; a compression that
+//     still ends at the apex uses part of it), and later compression uses it up first
 //     (e += v_c/3 before the cases above; cases I and III then reset v_c to 0), so sand that
 //     spread apart and comes back together is not pushed apart again (no volume gain).
 // State slots: [0] q (hardening state, log strain), [1] v_c (volume correction, >= 0),
