@@ -63,7 +63,7 @@ double max_von_mises_stress(const MpmSolver& s) {
     Mat3<double> F;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) F(a, b) = hF(i, a, b);
-    const Mat3<double> tau = mpm::VonMises::kirchhoff(p, F, values);
+    const Mat3<double> tau = mpm::VonMises::stress_of(p, F);
     const double m = trace(tau) / 3;
     double d2 = 0;
     for (int a = 0; a < 3; ++a)

@@ -1,4 +1,4 @@
-// von Mises metal: P = dPsi/dF, the radial return lands on the (hardened) yield surface, keeps
+// von Mises metal: P = dPsi/dF, the cached stress is that of the returned F_E, the radial return lands on the (hardened) yield surface, keeps
 // det F_E, is idempotent, leaves elastic states alone, is frame-indifferent, and a proportional
 // strain path run in many device steps matches the one-step closed form of linear hardening.
 #include <gtest/gtest.h>
@@ -63,11 +63,11 @@ TEST(VonMises, PiolaMatchesFiniteDifferenceOfEnergyAndTauIsPFt) {
         const double fd = (VM::energy_density(kP, Fp, kNone) - VM::energy_density(kP, Fm, kNone)) / (2 * h);
         EXPECT_NEAR(P(a, b), fd, 1e-5 * (kP.mu + kP.lambda)) << "trial " << trial << " entry " << a << b;
       }
-    EXPECT_LT(frobenius(VM::kirchhoff(kP, F, kNone) - mul_abt(P, F)), 1e-9 * (kP.mu + kP.lambda));
+    EXPECT_LT(frobenius(VM::stress_of(kP, F) - mul_abt(P, F)), 1e-9 * (kP.mu + kP.lambda));
   }
   // Zero stress and energy at a rotation.
   const Mat3<double> R = rotation(1, 2, 3, 0.7);
-  EXPECT_LT(frobenius(VM::kirchhoff(kP, R, kNone)), 1e-9 * kP.mu);
+  EXPECT_LT(frobenius(VM::stress_of(kP, R)), 1e-9 * kP.mu);
   EXPECT_LT(VM::energy_density(kP, R, kNone), 1e-20 * kP.mu);
 }
 
@@ -77,21 +77,24 @@ TEST(VonMises, ReturnLandsOnTheHardenedSurfaceAndKeepsVolume) {
   for (int trial = 0; trial < 300; ++trial) {
     const Mat3<double> F = random_F(rng, 0.25);
     if (det(F) < 0.1) continue;
-    double alpha[1] = {trial % 3 == 0 ? 0.0 : 0.01 * (trial % 7)};  // some already hardened
+    double alpha[VM::state_slots] = {trial % 3 == 0 ? 0.0 : 0.01 * (trial % 7)};  // some already hardened
     const double alpha0 = alpha[0];
-    const double trial_dev = dev_norm(VM::kirchhoff(kP, F, alpha));
+    const double trial_dev = dev_norm(VM::stress_of(kP, F));
     const Mat3<double> Fe = VM::project(kP, F, alpha);
     const double r = VM::yield_radius(kP, alpha[0]);
-    const double after = dev_norm(VM::kirchhoff(kP, Fe, alpha));
+    const double after = dev_norm(VM::stress_of(kP, Fe));
     EXPECT_LE(after, r * (1 + 1e-12)) << "trial " << trial;
     EXPECT_NEAR(det(Fe), det(F), 1e-12 * det(F)) << "trial " << trial;  // isochoric flow
     EXPECT_GE(alpha[0], alpha0);
+    // The stress P2G reads is the one the return stored: that of F_E.
+    EXPECT_LT(frobenius(VM::kirchhoff(kP, F, alpha) - VM::stress_of(kP, Fe)), 1e-12 * (kP.mu + kP.lambda))
+        << "trial " << trial;
     if (trial_dev > VM::yield_radius(kP, alpha0)) {
       ++plastic;
       EXPECT_NEAR(after, r, 1e-10 * r) << "trial " << trial;  // on the surface, not inside it
       EXPECT_GT(alpha[0], alpha0);
       // The hydrostatic stress is unchanged: the return only removes deviatoric strain.
-      EXPECT_NEAR(trace(VM::kirchhoff(kP, Fe, alpha)), trace(VM::kirchhoff(kP, F, alpha)),
+      EXPECT_NEAR(trace(VM::stress_of(kP, Fe)), trace(VM::stress_of(kP, F)),
                   1e-9 * (kP.mu + kP.lambda));
     } else {
       EXPECT_EQ(alpha[0], alpha0);
@@ -106,13 +109,13 @@ TEST(VonMises, ReturnIsIdempotentAndFrameIndifferent) {
   for (int trial = 0; trial < 100; ++trial) {
     const Mat3<double> F = random_F(rng, 0.3);
     if (det(F) < 0.1) continue;
-    double a1[1] = {0};
+    double a1[VM::state_slots] = {0};
     const Mat3<double> F1 = VM::project(kP, F, a1);
-    double a2[1] = {a1[0]};
+    double a2[VM::state_slots] = {a1[0]};
     const Mat3<double> F2 = VM::project(kP, F1, a2);
     EXPECT_LT(frobenius(F2 - F1), 1e-12) << "trial " << trial;
     EXPECT_NEAR(a2[0], a1[0], 1e-14) << "trial " << trial;
-    double ar[1] = {0};
+    double ar[VM::state_slots] = {0};
     const Mat3<double> Fr = VM::project(kP, R * F, ar);  // a rotated trial state returns rotated
     EXPECT_LT(frobenius(Fr - R * F1), 1e-12) << "trial " << trial;
     EXPECT_NEAR(ar[0], a1[0], 1e-13) << "trial " << trial;
@@ -123,14 +126,14 @@ TEST(VonMises, ElasticStateIsLeftExactlyAlone) {
   // A shear with |dev eps| at 0.9 of the yield strain, 6 % of volume change, under a rotation.
   const double a = 0.9 * std::sqrt(2.0 / 3.0) * kP.yield / (2 * kP.mu) / std::sqrt(2.0);
   const Mat3<double> F = rotation(1, 1, 0, 0.4) * diag3(1.02 * std::exp(a), 1.02 * std::exp(-a), 1.02);
-  double alpha[1] = {0.02};
+  double alpha[VM::state_slots] = {0.02};
   const Mat3<double> Fe = VM::project(kP, F, alpha);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) EXPECT_EQ(Fe(i, j), F(i, j));
   EXPECT_EQ(alpha[0], 0.02);
   // Just past the surface of the unhardened material it does yield.
   const double b = 1.1 * std::sqrt(2.0 / 3.0) * kPerfect.yield / (2 * kPerfect.mu) / std::sqrt(2.0);
-  double a0[1] = {0};
+  double a0[VM::state_slots] = {0};
   VM::project(kPerfect, diag3(std::exp(b), std::exp(-b), 1.0), a0);
   EXPECT_GT(a0[0], 0);
 }
@@ -138,7 +141,7 @@ TEST(VonMises, ElasticStateIsLeftExactlyAlone) {
 TEST(VonMises, PureShearReturnMatchesClosedForm) {
   // eps = (g, -g, 0): |dev eps| = sqrt(2) g. Radial return with linear hardening in closed form.
   const double g = 0.05;
-  double alpha[1] = {0};
+  double alpha[VM::state_slots] = {0};
   const Mat3<double> Fe = VM::project(kP, diag3(std::exp(g), std::exp(-g), 1.0), alpha);
   const double e = std::sqrt(2.0) * g;
   const double dgamma = (2 * kP.mu * e - std::sqrt(2.0 / 3.0) * kP.yield) / (2 * kP.mu + 2.0 / 3.0 * kP.hardening);
@@ -148,7 +151,7 @@ TEST(VonMises, PureShearReturnMatchesClosedForm) {
   EXPECT_NEAR(Fe(1, 1), std::exp(-g_after), 1e-13);
   EXPECT_NEAR(Fe(2, 2), 1.0, 1e-13);
   // The von Mises stress sqrt(3/2)|dev tau| equals the hardened yield stress.
-  EXPECT_NEAR(std::sqrt(1.5) * dev_norm(VM::kirchhoff(kP, Fe, alpha)), kP.yield + kP.hardening * alpha[0],
+  EXPECT_NEAR(std::sqrt(1.5) * dev_norm(VM::stress_of(kP, Fe)), kP.yield + kP.hardening * alpha[0],
               1e-9 * kP.yield);
 }
 
@@ -162,7 +165,7 @@ void shear_path_on_device(int n, double g, const Kokkos::View<double*, TestExecS
       Kokkos::RangePolicy<TestExecSpace>(0, 1), KOKKOS_LAMBDA(const int) {
         Mat3<double> F = identity3<double>();
         const Mat3<double> step = diag3(kmath::exp(g / n), kmath::exp(-g / n), 1.0);
-        double alpha[1] = {0};
+        double alpha[VM::state_slots] = {0};
         for (int k = 0; k < n; ++k) F = VM::project(p, step * F, alpha);
         out(0) = alpha[0];
         out(1) = F(0, 0);
@@ -178,7 +181,7 @@ TEST(VonMises, ProportionalPathInManyDeviceStepsEqualsOneStep) {
   Kokkos::View<double*, TestExecSpace> out("out", 4);
   shear_path_on_device(200, 0.05, out);
   auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), out);
-  double alpha[1] = {0};
+  double alpha[VM::state_slots] = {0};
   const Mat3<double> Fe = VM::project(kP, diag3(std::exp(0.05), std::exp(-0.05), 1.0), alpha);
   EXPECT_NEAR(h(0), alpha[0], 1e-12);
   EXPECT_NEAR(h(1), Fe(0, 0), 1e-12);

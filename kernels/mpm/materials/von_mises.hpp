@@ -8,6 +8,8 @@
 // plastic strain (state slot 0). The return scales the deviatoric Hencky strain back onto the
 // surface along its own direction, keeping tr eps, so det F_E (the volume) is unchanged:
 // plastic flow is isochoric, as in metals. Optional Kelvin-Voigt damping as fixed_corotated.
+// The return has the SVD of the new F_E, so it also stores that F_E's Kirchhoff stress (slots
+// 1-6) and P2G's kirchhoff() reads it: one SVD per particle-step, not two.
 #include "kernels/math/svd3.hpp"
 #include "kernels/mpm/materials/material.hpp"
 
@@ -23,7 +25,8 @@ struct VonMises {
       {"damping", "Pa s", 0, kUnbounded, false, false, false, 0},
   };
   static constexpr int num_keys = 5;
-  static constexpr int state_slots = 1;  // alpha: accumulated equivalent plastic strain, -
+  // alpha (accumulated equivalent plastic strain, -), then tau of F_E (xx yy zz xy xz yz, Pa).
+  static constexpr int state_slots = 7;
   static constexpr bool viscous = true;
 
   template <class T>
@@ -45,7 +48,9 @@ struct VonMises {
   }
 
   template <class T>
-  KOKKOS_INLINE_FUNCTION static void init_state(const Params<T>&, T* s) { s[0] = T(0); }
+  KOKKOS_INLINE_FUNCTION static void init_state(const Params<T>&, T* s) {
+    for (int k = 0; k < state_slots; ++k) s[k] = T(0);  // alpha = 0, tau(F = I) = 0
+  }
 
   // Hencky strain of F: log of its singular values. An inverted or collapsed F (s <= 0, only
   // reachable through a violent step) is read as strongly compressed, so the stress pushes back.
@@ -83,18 +88,39 @@ struct VonMises {
     return mul_abt(Ud, d.V);
   }
 
-  // Kirchhoff stress tau = P F^T = U diag(2 mu eps + lambda tr eps) U^T.
+  // Kirchhoff stress tau = P F^T = U diag(2 mu eps_i + lambda tr eps) U^T from U and eps.
   template <class T>
-  KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>& p, const Mat3<T>& F, const T*) {
+  KOKKOS_INLINE_FUNCTION static Mat3<T> stress(const Params<T>& p, const Mat3<T>& U, const Vec3<T>& e) {
+    const T lt = p.lambda * (e[0] + e[1] + e[2]);
+    const T t[3] = {T(2) * p.mu * e[0] + lt, T(2) * p.mu * e[1] + lt, T(2) * p.mu * e[2] + lt};
+    Mat3<T> tau;
+    for (int a = 0; a < 3; ++a)
+      for (int b = a; b < 3; ++b) {
+        tau(a, b) = U(a, 0) * t[0] * U(b, 0) + U(a, 1) * t[1] * U(b, 1) + U(a, 2) * t[2] * U(b, 2);
+        tau(b, a) = tau(a, b);
+      }
+    return tau;
+  }
+  // The Kirchhoff stress of any F (tests, diagnostics); P2G uses the cached one below.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> stress_of(const Params<T>& p, const Mat3<T>& F) {
     const Svd3<T> d = svd3(F);
-    const Vec3<T> e = hencky(d.s);
-    const T tr = e[0] + e[1] + e[2];
-    Mat3<T> Ud = d.U;
-    for (int i = 0; i < 3; ++i) {
-      const T w = T(2) * p.mu * e[i] + p.lambda * tr;
-      for (int r = 0; r < 3; ++r) Ud(r, i) *= w;
-    }
-    return mul_abt(Ud, d.U);
+    return stress(p, d.U, hencky(d.s));
+  }
+  // Kirchhoff stress of the particle's F for P2G: the one project() stored with it.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>&, const Mat3<T>&, const T* s) {
+    Mat3<T> tau;
+    tau(0, 0) = s[1]; tau(1, 1) = s[2]; tau(2, 2) = s[3];
+    tau(0, 1) = tau(1, 0) = s[4];
+    tau(0, 2) = tau(2, 0) = s[5];
+    tau(1, 2) = tau(2, 1) = s[6];
+    return tau;
+  }
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static void store_stress(const Mat3<T>& tau, T* s) {
+    s[1] = tau(0, 0); s[2] = tau(1, 1); s[3] = tau(2, 2);
+    s[4] = tau(0, 1); s[5] = tau(0, 2); s[6] = tau(1, 2);
   }
 
   // Radial return: inside the yield surface F_trial is kept as it is; outside, the deviatoric
@@ -108,13 +134,18 @@ struct VonMises {
     const Vec3<T> dev = vec3(e[0] - mean, e[1] - mean, e[2] - mean);
     const T dev_norm = norm(dev);
     const T excess = T(2) * p.mu * dev_norm - yield_radius(p, state[0]);
-    if (!(excess > T(0))) return F_trial;  // elastic (NaN falls through unchanged to the guard)
+    if (!(excess > T(0))) {  // elastic (NaN falls through unchanged to the guard)
+      store_stress(stress(p, d.U, e), state);
+      return F_trial;
+    }
     const T dgamma = excess / (T(2) * p.mu + T(2) / T(3) * p.hardening);
     state[0] += kmath::sqrt(T(2) / T(3)) * dgamma;
     const T keep = T(1) - dgamma / dev_norm;  // in [0, 1): dev_norm > 0 when excess > 0
+    const Vec3<T> e_new = vec3(mean + keep * dev[0], mean + keep * dev[1], mean + keep * dev[2]);
+    store_stress(stress(p, d.U, e_new), state);
     Mat3<T> Ud = d.U;
     for (int i = 0; i < 3; ++i) {
-      const T s_new = kmath::exp(mean + keep * dev[i]);
+      const T s_new = kmath::exp(e_new[i]);
       for (int r = 0; r < 3; ++r) Ud(r, i) *= s_new;
     }
     return mul_abt(Ud, d.V);
