@@ -1,12 +1,17 @@
 // Plastic solids end to end: a von Mises cantilever struck past yield keeps a permanent bend,
 // struck below yield springs back; a snowball thrown at a wall compacts (Jp falls) and breaks
 // into fragments where an elastic ball of the same size bounces off in one piece. Energy never
-// rises above the initial total.
+// rises above the initial total. Both in one grid: 2 threads = 1 thread to round-off.
 #include <gtest/gtest.h>
+#include <hdf5.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <numeric>
 #include <string>
@@ -18,6 +23,7 @@
 #include "support/scene_world.hpp"
 
 using namespace splatsim;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -346,4 +352,79 @@ TEST(Snowball, JellyBallOfTheSameSizeBouncesOffWhole) {
   EXPECT_EQ(jelly.fragments_15.size(), 1u);
   EXPECT_LT(jelly.x_max, 0.35);  // it bounced back off the wall face (x = 0.35), over nothing
   EXPECT_LT(jelly.energy_rise, 5e-3 * jelly.e0);
+}
+
+namespace {
+struct H5 {
+  explicit H5(const fs::path& p) : id(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)) {}
+  ~H5() {
+    if (id >= 0) H5Fclose(id);
+  }
+  hid_t id;
+};
+std::vector<double> read_dataset(const fs::path& file, const std::string& path) {
+  const H5 f(file);
+  if (f.id < 0) return {};
+  const hid_t d = H5Dopen2(f.id, path.c_str(), H5P_DEFAULT);
+  if (d < 0) return {};
+  const hid_t sp = H5Dget_space(d);
+  std::vector<double> v(static_cast<size_t>(H5Sget_simple_extent_npoints(sp)));
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+}  // namespace
+
+// Metal and snow in one grid through the CLI, OMP_NUM_THREADS=1 against =2: the snowball of the
+// edge test and a soft von Mises block (yield 2e3 Pa) thrown onto the floor, 0.05 s (~560
+// substeps, both materials yielding). P2G sums the per-thread grid copies in another order, so
+// only round-off may differ: positions agree to 1e-10 m.
+TEST(MetalAndSnow, TwoThreadsMatchOneThread) {
+  const fs::path dir = fs::temp_directory_path() / ("splatsim_metal_snow_threads_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string scene = edge_scene(kSnow);
+  scene.replace(scene.find("duration = 1"), 12, "duration = 0.05");
+  scene.replace(scene.find("fps = 100"), 9, "fps = 20");
+  scene += R"(
+[[object]]
+name = "bar"
+shape = "box"
+center = [0.65, 0.15, 0.05]
+size = [0.06, 0.06, 0.05]
+velocity = [0, 0, -2]
+[object.material]
+model = "von_mises"
+density = 1000
+youngs_modulus = 1e5
+poisson_ratio = 0.3
+yield_stress = 2e3
+)";
+  std::ofstream(dir / "scene.toml") << scene;
+  std::vector<double> x[2][2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const fs::path out = dir / ("out" + std::to_string(threads));
+    const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " OMP_PROC_BIND=false \"" + SPLATSIM_EXE +
+                            "\" run \"" + (dir / "scene.toml").string() + "\" --out \"" + out.string() + "\" > \"" +
+                            (dir / "log.txt").string() + "\" 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    x[threads - 1][0] = read_dataset(out / "state/frame_00001.h5", "/objects/ball/x");
+    x[threads - 1][1] = read_dataset(out / "state/frame_00001.h5", "/objects/bar/x");
+  }
+  for (int o = 0; o < 2; ++o) {
+    const char* name = o == 0 ? "ball" : "bar";
+    ASSERT_GT(x[0][o].size(), 1000u) << name;
+    ASSERT_EQ(x[0][o].size(), x[1][o].size()) << name;
+    const std::vector<double> x0 = read_dataset(dir / "out1/state/frame_00000.h5", std::string("/objects/") + name + "/x");
+    double dx = 0, moved = 0;
+    for (size_t i = 0; i < x[0][o].size(); ++i) {
+      dx = std::max(dx, std::abs(x[0][o][i] - x[1][o][i]));
+      moved = std::max(moved, std::abs(x[0][o][i] - x0[i]));
+    }
+    std::printf("%s: 1 vs 2 threads max |dx| %.2e m (largest displacement %.3f m)\n", name, dx, moved);
+    EXPECT_GT(moved, 0.02) << name;
+    EXPECT_LT(dx, 1e-10) << name;
+  }
+  fs::remove_all(dir);
 }
