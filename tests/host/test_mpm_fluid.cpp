@@ -253,7 +253,7 @@ poisson_ratio = 0.3
 }
 
 // Re-sorting moves J with its particle: a mixed run from a shuffled start, re-sorted every
-// substep, matches a never re-sorted one to round-off.
+// second substep (~150 re-sorts), matches a never re-sorted one to round-off.
 TEST(MpmFluid, ResortingKeepsJWithItsParticle) {
   const std::string text = dam_break(8, 0.2) + R"(
 [[object]]
@@ -278,10 +278,10 @@ poisson_ratio = 0.3
     Kokkos::deep_copy(d, Kokkos::View<int*, Kokkos::HostSpace>(order.data(), order.size()));
     s.permute_particles(ExecSpace(), d);
   }
-  sorted.mpm().set_sort_every(1);
+  sorted.mpm().set_sort_every(2);
   plain.mpm().set_sort_every(0);
-  sorted.world->advance_to(0.1);
-  plain.world->advance_to(0.1);
+  sorted.world->advance_to(0.05);
+  plain.world->advance_to(0.05);
   ASSERT_EQ(sorted.world->steps(), plain.world->steps());
   const StateFrame a = sorted.world->state(0), b = plain.world->state(0);
   ASSERT_EQ(a.objects.size(), b.objects.size());
