@@ -17,7 +17,7 @@ namespace splatsim {
 struct SolverInfo {
   std::string name;
   std::string description;
-  // Effects (kernels, memory) the given objects need, e.g. "elasticity:fixed_corotated".
+  // Effects (kernels, memory) the given objects need, e.g. "material:fixed_corotated".
   std::function<std::vector<std::string>(const Scene&, const std::vector<int>& objects)> effects;
   std::function<std::unique_ptr<Solver>(const Scene&, const Assets&, const std::vector<int>& objects)> create;
   // Everything `create` checks, without allocating a simulation (`splatsim plan` calls it): loads

@@ -52,7 +52,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
   std::set<std::string> models;
   for (int i : objects) models.insert(mpm_spec(scene.objects[static_cast<size_t>(i)]).material.model);
   std::vector<std::string> effects;
-  for (const std::string& m : models) effects.push_back("elasticity:" + m);
+  for (const std::string& m : models) effects.push_back("material:" + m);  // the constitutive model, one kernel set each
   const Vec3d& g = scene.sim.gravity;
   if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
   effects.push_back(std::string("walls:") + wall_name(scene.domain.boundary));
