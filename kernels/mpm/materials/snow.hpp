@@ -7,7 +7,8 @@
 //   mu = mu0 h, lambda = lambda0 h,   h = exp(xi (1 - Jp)),
 // so compacted snow (Jp < 1) stiffens and stretched snow (Jp > 1) softens and breaks. h is
 // capped at max_hardening (the explicit time step is bounded with the hardest snow the cap
-// allows; taichi's mls-mpm99 caps it at 5 the same way). The return keeps the total volume:
+// allows; taichi's mpm99 caps it at 5 the same way, and also floors it at 0.1, which this does
+// not: stretched snow softens all the way and comes apart). The return keeps the total volume:
 // Jp det F_E before = after.
 #include "kernels/math/svd3.hpp"
 #include "kernels/mpm/materials/fixed_corotated.hpp"
