@@ -94,6 +94,29 @@ TEST(Snow, StateInsideTheClampIsKeptAndTheReturnIsIdempotent) {
   }
 }
 
+TEST(Snow, InsideTestWithoutSvdIsConservative) {
+  // Never "inside" when a singular value is outside the band; "inside" for most states well
+  // within it (the bounds are q -+ 2p on the squared singular values).
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> s_any(0.95, 1.03), s_in(0.985, 1.0);
+  int inside = 0, claimed = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Mat3<double> R1 = polar_rotation(svd3(random_F(rng, 0.5)));
+    const Mat3<double> R2 = polar_rotation(svd3(random_F(rng, 0.5)));
+    const bool narrow = trial % 2 == 0;
+    const double a = narrow ? s_in(rng) : s_any(rng), b = narrow ? s_in(rng) : s_any(rng),
+                 c = narrow ? s_in(rng) : s_any(rng);
+    const Mat3<double> F = R1 * diag3(a, b, c) * transpose(R2);
+    const bool truth = std::min({a, b, c}) >= kP.lo && std::max({a, b, c}) <= kP.hi;
+    const bool says = Snow::surely_inside(F, kP.lo, kP.hi);
+    if (says) EXPECT_TRUE(truth) << "trial " << trial << ": " << a << " " << b << " " << c;
+    inside += narrow;
+    claimed += narrow && says;
+  }
+  EXPECT_GT(claimed, 0.9 * inside);
+  EXPECT_FALSE(Snow::surely_inside(diag3(1.0, 1.0, -1.0), kP.lo, kP.hi));  // inverted
+}
+
 TEST(Snow, LameParametersScaleByExpXiOneMinusJpUpToTheCap) {
   std::mt19937 rng(2);
   const Mat3<double> F = random_F(rng, 0.01);

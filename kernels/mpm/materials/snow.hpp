@@ -76,10 +76,28 @@ struct Snow {
     return FixedCorotated::kirchhoff(elastic(p, state[0]), F, state);
   }
 
+  // Whether every singular value of F surely lies in [lo, hi], without an SVD: the eigenvalues
+  // of b = F F^T (the squared singular values) lie within q -+ 2 p, q = tr b / 3 and
+  // p = |b - q I| / sqrt 6 (Smith 1961's bounds, cos in [-1, 1]). Conservative: a false "no" only
+  // costs the SVD. Not for inverted F (det <= 0), whose s[2] is negative.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static bool surely_inside(const Mat3<T>& F, T lo, T hi) {
+    if (!(det(F) > T(0))) return false;
+    const Mat3<T> b = mul_abt(F, F);
+    const T q = (b(0, 0) + b(1, 1) + b(2, 2)) / T(3);
+    const T d0 = b(0, 0) - q, d1 = b(1, 1) - q, d2 = b(2, 2) - q;
+    const T p2 = (d0 * d0 + d1 * d1 + d2 * d2 + T(2) * (b(0, 1) * b(0, 1) + b(0, 2) * b(0, 2) + b(1, 2) * b(1, 2))) / T(6);
+    const T r = T(2) * kmath::sqrt(p2);
+    return q - r >= lo * lo && q + r <= hi * hi;
+  }
+
   // Clamp the singular values; the removed volume moves to Jp (total J = Jp det F_E kept). An
-  // inverted F_trial (s[2] < 0) is clamped to 1 - theta_c and counted by its volume |det|.
+  // inverted F_trial (s[2] < 0) is clamped to 1 - theta_c and counted by its volume |det|. A
+  // trial state inside the band (snow at rest, or loaded within its elastic range) is kept as
+  // it is without an SVD.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> project(const Params<T>& p, const Mat3<T>& F_trial, T* state) {
+    if (surely_inside(F_trial, p.lo, p.hi)) return F_trial;
     const Svd3<T> d = svd3(F_trial);
     T c[3];
     for (int i = 0; i < 3; ++i) c[i] = kmath::clamp(d.s[i], p.lo, p.hi);
