@@ -182,25 +182,38 @@ int main(int argc, char** argv) {
       s.cfl = cfl;
       series.push_back(s);
     }
-  std::ofstream out(csv);
-  out << "cells_per_L0,dx_m,cfl,particles,substeps,simulated_s,wall_s,wall_s_per_simulated_s,runout_rel,height_rel,"
-         "err_vs_lube_1.2a,outside_band_2.4_3.6,ke_over_drop\n";
   std::printf("sand column collapse a = 2, phi = %.1f deg, floor mu = %.2f, E = %.3g Pa, %.2f s simulated, %d threads\n",
               one.phi, one.floor_mu, one.youngs, one.duration, ExecSpace().concurrency());
   std::printf("runout (L_inf - L0)/L0 against Lube et al. 2005, 1.2 a = 2.4 (band to Lajeunesse 2005, 1.8 a = 3.6)\n");
   std::printf("%6s %9s %5s %9s %9s %9s %10s %8s %8s %9s %9s\n", "cells", "dx", "cfl", "particles", "substeps", "wall s",
               "s per sim s", "runout", "H/L0", "err Lube", "KE/drop");
+  std::vector<Result> results;
   for (const Setup& s : series) {
     const Result r = run(s, false);
+    std::printf("%6d %9.5f %5.2f %9ld %9lld %9.2f %10.2f %8.3f %8.3f %+9.3f %9.2e\n", s.cells, kL0 / s.cells, s.cfl,
+                r.particles, r.substeps, r.seconds, r.seconds / s.duration, r.runout, r.height, (r.runout - 2.4) / 2.4,
+                r.ke_ratio);
+    std::fflush(stdout);
+    results.push_back(r);
+  }
+  // runout_error_rel: |runout - 1.2 a| / (1.2 a), against Lube et al. 2005 (sands); signed errors
+  // against Lube and against Lajeunesse et al. 2005 (1.8 a); how far outside [2.4, 3.6] (0 inside);
+  // change_vs_finest: |runout - runout of the finest grid at cfl 0.4| / that (the discretisation's part).
+  double finest = 0;
+  int finest_cells = 0;
+  for (const Result& r : results)
+    if (r.setup.cfl == 0.4 && r.setup.cells > finest_cells) finest_cells = r.setup.cells, finest = r.runout;
+  std::ofstream out(csv);
+  out << "cells_per_L0,dx,cfl,particles,substeps,simulated_s,wall_s,seconds_per_sim_s,runout_rel,height_rel,"
+         "runout_error_rel,err_vs_lube_signed,err_vs_lajeunesse_signed,outside_band,ke_over_drop,change_vs_finest\n";
+  for (const Result& r : results) {
+    const Setup& s = r.setup;
     const double err = (r.runout - 2.4) / 2.4;
     const double outside = r.runout < 2.4 ? 2.4 - r.runout : (r.runout > 3.6 ? r.runout - 3.6 : 0.0);
-    std::printf("%6d %9.5f %5.2f %9ld %9lld %9.2f %10.2f %8.3f %8.3f %+9.3f %9.2e\n", s.cells, kL0 / s.cells, s.cfl,
-                r.particles, r.substeps, r.seconds, r.seconds / s.duration, r.runout, r.height, err, r.ke_ratio);
-    std::fflush(stdout);
     out << s.cells << "," << kL0 / s.cells << "," << s.cfl << "," << r.particles << "," << r.substeps << "," << s.duration
-        << "," << r.seconds << "," << r.seconds / s.duration << "," << r.runout << "," << r.height << "," << err << ","
-        << outside << "," << r.ke_ratio << "\n";
-    out.flush();
+        << "," << r.seconds << "," << r.seconds / s.duration << "," << r.runout << "," << r.height << ","
+        << std::abs(err) << "," << err << "," << (r.runout - 3.6) / 3.6 << "," << outside << "," << r.ke_ratio << ","
+        << std::abs(r.runout - finest) / finest << "\n";
   }
   std::printf("wrote %s\n", csv.c_str());
   return 0;
