@@ -23,16 +23,17 @@ PLOTS = [
     ("bench_coupling_accuracy.csv", "coupling", "Rigid <-> MPM: resting-contact force error",
      "seconds", "run time (s)", "force_error", "|F - m g| / (m g)",
      "softness_cells", "softness = {} cells", "dx_m", None),
-    ("bench_mpm_accuracy_sand.csv", "mpm_sand", "MPM sand: column-collapse runout",
-     "seconds_per_sim_s", "wall time per simulated second (s)", "runout_error_rel",
-     "|runout - published| / published", "cfl", "cfl = {}", "dx", None),
+    ("bench_mpm_accuracy_sand.csv", "mpm_sand", "MPM sand: column-collapse runout (a = 2)",
+     "seconds_per_sim_s", "wall time per simulated second (s)", "change_vs_finest",
+     "|runout - finest run's| / finest run's", "cfl", "cfl = {}", "cells_per_L0",
+     lambda r: float(r["change_vs_finest"]) > 0),
     ("bench_mpm_accuracy_dambreak.csv", "mpm_dambreak", "MPM fluid: dam-break front (Martin & Moyce 1952)",
      "seconds_per_simulated_second", "wall time per simulated second (s)", "max_front_error_rel",
      "max |x_front - experiment| / experiment", "cfl", "cfl = {}", "cells_per_a", None),
 ]
 
 
-LABELS = {"dx": "Δx", "dx_m": "Δx", "dt_s": "Δt", "cells_per_a": "a/Δx"}
+LABELS = {"dx": "Δx", "dx_m": "Δx", "dt_s": "Δt", "cells_per_a": "a/Δx", "cells_per_L0": "L0/Δx"}
 
 
 def key(row, col):
