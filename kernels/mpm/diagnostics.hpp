@@ -61,15 +61,17 @@ double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, D
         (void)Fv;
         (void)Jv;
         (void)jb;
+        const auto& mpv = mp;
+        const T v0 = vol0(pi);
         T state[kStateArray<Model>] = {};
         for (int k = 0; k < Model::state_slots; ++k) state[k] = plastic(pi, k);
         if constexpr (kStoresF<Model>) {
           Mat3<T> Fp;
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
-          sum += double(vol0(pi) * Model::energy_density(mp, Fp, state));
+          sum += double(v0 * Model::energy_density(mpv, Fp, state));
         } else {
-          sum += double(vol0(pi) * Model::energy_density(mp, Jv(pi - jb), state));
+          sum += double(v0 * Model::energy_density(mpv, Jv(pi - jb), state));
         }
       },
       e);

@@ -50,13 +50,14 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
         const auto& Fv = F;
         const auto& Jv = J;
         const int jb = j_begin;
+        const auto& mpv = mp;
         (void)Jv;
         (void)jb;
         if constexpr (kStoresF<Model>) {
           Mat3<T> Fp;
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
-          const Mat3<T> Fn = Model::project(mp, (identity3<T>() + dt * Cp) * Fp, state);
+          const Mat3<T> Fn = Model::project(mpv, (identity3<T>() + dt * Cp) * Fp, state);
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) {
               Fv(pi, a, b) = Fn(a, b);
@@ -64,7 +65,7 @@ T g2p(const Exec& exec, int begin, int end, const Particles<T, Device>& p, const
             }
         } else {  // F-less (fluid): only the volume ratio, J <- J (1 + dt tr C) (Hu et al. 2018)
           (void)Fv;
-          const T Jn = Model::project(mp, Jv(pi - jb) * (T(1) + dt * trace(Cp)), state);
+          const T Jn = Model::project(mpv, Jv(pi - jb) * (T(1) + dt * trace(Cp)), state);
           Jv(pi - jb) = Jn;
           check += Jn;
         }

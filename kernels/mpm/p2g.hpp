@@ -41,21 +41,22 @@ void p2g(const Exec& exec, int begin, int end, const Particles<T, Device>& p, co
         const auto& Fv = F;
         const auto& Jv = J;
         const int jb = j_begin;
+        const auto& mpv = mp;
         (void)Jv;
         (void)jb;
         if constexpr (kStoresF<Model>) {
           Mat3<T> Fp;
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
-          tau = Model::kirchhoff(mp, Fp, state);
+          tau = Model::kirchhoff(mpv, Fp, state);
           if constexpr (Model::viscous) {  // Kelvin-Voigt: J eta (C + C^T)
-            const T je = det(Fp) * mp.eta;
+            const T je = det(Fp) * mpv.eta;
             for (int a = 0; a < 3; ++a)
               for (int b = 0; b < 3; ++b) tau(a, b) += je * (Cp(a, b) + Cp(b, a));
           }
         } else {
           (void)Fv;
-          tau = Model::kirchhoff(mp, Jv(pi - jb), Cp, state);
+          tau = Model::kirchhoff(mpv, Jv(pi - jb), Cp, state);
         }
         const Mat3<T> affine = (-dt * vol0(pi) * T(4) * g.inv_dx * g.inv_dx) * tau + m * Cp;
         const T mv[3] = {m * v(pi, 0), m * v(pi, 1), m * v(pi, 2)};

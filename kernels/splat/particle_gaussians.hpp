@@ -14,7 +14,9 @@ void particle_gaussians(const Exec& exec, int begin, int end, const FView& F, co
   Kokkos::parallel_for(
       "splatsim::splat::particle_gaussians", Kokkos::RangePolicy<Exec>(exec, begin, end),
       KOKKOS_LAMBDA(const int p) {
-        const auto& Fv = F;  // captured outside the if constexpr (nvcc)
+        const auto& Fv = F;  // every view captured outside the if constexpr (nvcc)
+        const auto& ls = log_scale;
+        const auto& r = rot;
         (void)Fv;
         const T sigma0 = kmath::cbrt(T(3) * vol0(p) / (T(4) * T(3.14159265358979323846)));
         if constexpr (Deform) {
@@ -22,15 +24,15 @@ void particle_gaussians(const Exec& exec, int begin, int end, const FView& F, co
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(p, a, b);
           const GaussianShape<T> g = deform_gaussian(Fp, vec3(sigma0, sigma0, sigma0), Quat<T>{T(1), T(0), T(0), T(0)});
-          for (int a = 0; a < 3; ++a) log_scale(p, a) = static_cast<float>(kmath::log(g.sigma[a]));
-          rot(p, 0) = static_cast<float>(g.rot.w);
-          rot(p, 1) = static_cast<float>(g.rot.x);
-          rot(p, 2) = static_cast<float>(g.rot.y);
-          rot(p, 3) = static_cast<float>(g.rot.z);
+          for (int a = 0; a < 3; ++a) ls(p, a) = static_cast<float>(kmath::log(g.sigma[a]));
+          r(p, 0) = static_cast<float>(g.rot.w);
+          r(p, 1) = static_cast<float>(g.rot.x);
+          r(p, 2) = static_cast<float>(g.rot.y);
+          r(p, 3) = static_cast<float>(g.rot.z);
         } else {
-          for (int a = 0; a < 3; ++a) log_scale(p, a) = static_cast<float>(kmath::log(sigma0));
-          rot(p, 0) = 1.0f;
-          rot(p, 1) = rot(p, 2) = rot(p, 3) = 0.0f;
+          for (int a = 0; a < 3; ++a) ls(p, a) = static_cast<float>(kmath::log(sigma0));
+          r(p, 0) = 1.0f;
+          r(p, 1) = r(p, 2) = r(p, 3) = 0.0f;
         }
       });
 }

@@ -504,10 +504,12 @@ TEST(SceneErrors, BadObjectName) {
 TEST(SceneErrors, UnknownMaterialModel) {
   const SceneError e = bad_text(
       "[[object]]\nname = \"a\"\nshape = \"sphere\"\ncenter = [0.5, 0.5, 0.5]\nradius = 0.1\n"
-      "[object.material]\nmodel = \"sand\"\n");
+      "[object.material]\nmodel = \"no_such_material\"\n");
   EXPECT_EQ(e.loc().line, 7);
   EXPECT_EQ(e.key(), "object[0].material.model");
-  EXPECT_TRUE(has(e.what(), "must be one of fixed_corotated, got \"sand\""));
+  EXPECT_TRUE(has(e.what(), "must be one of fixed_corotated, ")) << e.what();
+  EXPECT_TRUE(has(e.what(), "sand")) << e.what();
+  EXPECT_TRUE(has(e.what(), "got \"no_such_material\"")) << e.what();
 }
 
 TEST(SceneErrors, ShapeMissingDimension) {

@@ -81,17 +81,25 @@ void MpmSolver::permute_particles(const ExecSpace& exec, const Kokkos::View<int*
   }
 }
 
+namespace mpm_detail {
+// order(jb + k) - jb for k in [0, n - jb): the permutation of the rows counted from jb. A free
+// function: nvcc takes no extended lambda in a private member function.
+Kokkos::View<int*, Device> shifted_order(const ExecSpace& exec, const Kokkos::View<int*, Device>& order, int jb, int n) {
+  Kokkos::View<int*, Device> shifted(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::mpm::J_order"), n - jb);
+  Kokkos::parallel_for(
+      "splatsim::mpm::J_order", Kokkos::RangePolicy<ExecSpace>(exec, 0, n - jb),
+      KOKKOS_LAMBDA(const int k) { shifted(k) = order(jb + k) - jb; });
+  return shifted;
+}
+}  // namespace mpm_detail
+
 // F rows are particles [0, j_begin), J rows the particles from j_begin on; a permutation keeps
 // every particle in its object's range, so it maps each part onto itself.
 void MpmSolver::gather_kinematic(const ExecSpace& exec, const Kokkos::View<int*, Device>& order) {
   const int jb = particles_.j_begin, n = particles_.size();
   if (jb > 0) spatial::apply_permutation(exec, Kokkos::subview(order, Kokkos::make_pair(0, jb)), particles_.F);
   if (n > jb) {  // J's rows are counted from j_begin: the same permutation, shifted
-    Kokkos::View<int*, Device> shifted(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::mpm::J_order"), n - jb);
-    Kokkos::parallel_for(
-        "splatsim::mpm::J_order", Kokkos::RangePolicy<ExecSpace>(exec, 0, n - jb),
-        KOKKOS_LAMBDA(const int k) { shifted(k) = order(jb + k) - jb; });
-    spatial::apply_permutation(exec, shifted, particles_.J);
+    spatial::apply_permutation(exec, mpm_detail::shifted_order(exec, order, jb, n), particles_.J);
   }
 }
 
