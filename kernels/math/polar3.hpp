@@ -17,6 +17,9 @@ KOKKOS_INLINE_FUNCTION Mat3<T> rotation_of(const Mat3<T>& F) {
     Mat3<T> X = F;
     // Converged to sqrt(eps) means the next (quadratic) step reaches round-off.
     const T switch_tol = kmath::sqrt(eps);
+    // Near a rotation (|F|^2 within 10 % of 3, as in most MPM substeps) scaling changes nothing
+    // the quadratic convergence would not: skip its two square roots per iteration.
+    const bool scale = !(kmath::fabs(fn * fn - T(3)) < T(0.3));
     for (int it = 0; it < 20; ++it) {
       const Mat3<T> cof = cofactor(X);  // det(X) X^-T
       const T d = X(0, 0) * cof(0, 0) + X(0, 1) * cof(0, 1) + X(0, 2) * cof(0, 2);
@@ -24,7 +27,7 @@ KOKKOS_INLINE_FUNCTION Mat3<T> rotation_of(const Mat3<T>& F) {
       const T inv_d = T(1) / d;
       // Scaling only pays while far from orthogonal; near it zeta -> 1 anyway.
       T zeta = T(1);
-      if (it < 2) zeta = kmath::sqrt(kmath::sqrt(ddot(cof, cof) * inv_d * inv_d / ddot(X, X)));
+      if (scale && it < 2) zeta = kmath::sqrt(kmath::sqrt(ddot(cof, cof) * inv_d * inv_d / ddot(X, X)));
       const T a = T(0.5) * zeta, b = T(0.5) * inv_d / zeta;
       T delta = 0;
       for (int i = 0; i < 3; ++i)
