@@ -3,7 +3,6 @@
 // the hydrostatic pressure at the bottom of a resting column, the energy budget, re-sorting,
 // the exported Gaussians, and a 2-thread run against a 1-thread run.
 #include <gtest/gtest.h>
-#include <hdf5.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include "kernels/mpm/materials/fluid.hpp"
 #include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
+#include "support/hdf5_dataset.hpp"
 #include "support/scene_world.hpp"
 
 using namespace splatsim;
@@ -404,27 +404,7 @@ viscosity = 1e-3
   EXPECT_LT(worst_rise, 1e-3 * e0.potential);
 }
 
-namespace {
-struct H5 {
-  explicit H5(const fs::path& p) : id(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)) {}
-  ~H5() {
-    if (id >= 0) H5Fclose(id);
-  }
-  hid_t id;
-};
-std::vector<double> read_dataset(const fs::path& file, const std::string& path) {
-  const H5 f(file);
-  if (f.id < 0) return {};
-  const hid_t d = H5Dopen2(f.id, path.c_str(), H5P_DEFAULT);
-  if (d < 0) return {};
-  const hid_t sp = H5Dget_space(d);
-  std::vector<double> v(static_cast<size_t>(H5Sget_simple_extent_npoints(sp)));
-  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
-}
-}  // namespace
+using test::read_dataset;
 
 // The CLI with OMP_NUM_THREADS=1 and =2 on the dam break (a/8, 0.1 s, ~630 substeps): the
 // fluid's positions and velocities agree to 1e-12 m and 1e-10 m/s (P2G sums the per-thread grid

@@ -3,7 +3,6 @@
 // into fragments where an elastic ball of the same size bounces off in one piece. Energy never
 // rises above the initial total. Both in one grid: 2 threads = 1 thread to round-off.
 #include <gtest/gtest.h>
-#include <hdf5.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,6 +19,7 @@
 #include "kernels/mpm/diagnostics.hpp"
 #include "kernels/mpm/materials/von_mises.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
+#include "support/hdf5_dataset.hpp"
 #include "support/scene_world.hpp"
 
 using namespace splatsim;
@@ -354,27 +354,7 @@ TEST(Snowball, JellyBallOfTheSameSizeBouncesOffWhole) {
   EXPECT_LT(jelly.energy_rise, 5e-3 * jelly.e0);
 }
 
-namespace {
-struct H5 {
-  explicit H5(const fs::path& p) : id(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT)) {}
-  ~H5() {
-    if (id >= 0) H5Fclose(id);
-  }
-  hid_t id;
-};
-std::vector<double> read_dataset(const fs::path& file, const std::string& path) {
-  const H5 f(file);
-  if (f.id < 0) return {};
-  const hid_t d = H5Dopen2(f.id, path.c_str(), H5P_DEFAULT);
-  if (d < 0) return {};
-  const hid_t sp = H5Dget_space(d);
-  std::vector<double> v(static_cast<size_t>(H5Sget_simple_extent_npoints(sp)));
-  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
-}
-}  // namespace
+using test::read_dataset;
 
 // Metal and snow in one grid through the CLI, OMP_NUM_THREADS=1 against =2: the snowball of the
 // edge test and a soft von Mises block (yield 2e3 Pa) thrown onto the floor, 0.05 s (~560
