@@ -29,6 +29,7 @@
 // comes back un-inverted; a case-I trial with v_c = 0 and det F > 0 is returned bit for bit.
 // Exported Gaussians keep their rest shape: a grain's look does not stretch with the continuum.
 #include "kernels/math/svd3.hpp"
+#include "kernels/mpm/materials/hencky_stvk.hpp"
 #include "kernels/mpm/materials/material.hpp"
 
 namespace splatsim::mpm {
@@ -108,23 +109,13 @@ struct DruckerPrager {
   template <class T>
   KOKKOS_INLINE_FUNCTION static T energy_density(const Params<T>& p, const Mat3<T>& F, const T*) {
     const Svd3<T> d = svd3(F);
-    const T e0 = hencky(d.s[0]), e1 = hencky(d.s[1]), e2 = hencky(d.s[2]);
-    const T tr = e0 + e1 + e2;
-    return p.mu * (e0 * e0 + e1 * e1 + e2 * e2) + T(0.5) * p.lambda * tr * tr;
+    return hencky_stvk::energy(p.mu, p.lambda, hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2]));
   }
 
   // tau = U diag(2 mu eps + lambda tr eps) U^T from the SVD of F and its Hencky strain.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> stress(const Params<T>& p, const Mat3<T>& U, const T* eps) {
-    const T lt = p.lambda * (eps[0] + eps[1] + eps[2]);
-    const T t[3] = {T(2) * p.mu * eps[0] + lt, T(2) * p.mu * eps[1] + lt, T(2) * p.mu * eps[2] + lt};
-    Mat3<T> tau;
-    for (int a = 0; a < 3; ++a)
-      for (int b = a; b < 3; ++b) {
-        tau(a, b) = U(a, 0) * t[0] * U(b, 0) + U(a, 1) * t[1] * U(b, 1) + U(a, 2) * t[2] * U(b, 2);
-        tau(b, a) = tau(a, b);
-      }
-    return tau;
+    return hencky_stvk::kirchhoff(p.mu, p.lambda, U, eps[0], eps[1], eps[2]);
   }
   // The Kirchhoff stress of any F (tests, diagnostics); P2G uses the cached one below.
   template <class T>
@@ -137,17 +128,11 @@ struct DruckerPrager {
   // Kirchhoff stress of the particle's F for P2G: the one project() stored with it.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>&, const Mat3<T>&, const T* s) {
-    Mat3<T> tau;
-    tau(0, 0) = s[2]; tau(1, 1) = s[3]; tau(2, 2) = s[4];
-    tau(0, 1) = tau(1, 0) = s[5];
-    tau(0, 2) = tau(2, 0) = s[6];
-    tau(1, 2) = tau(2, 1) = s[7];
-    return tau;
+    return hencky_stvk::load_symmetric(s + 2);
   }
   template <class T>
   KOKKOS_INLINE_FUNCTION static void store_stress(const Mat3<T>& tau, T* s) {
-    s[2] = tau(0, 0); s[3] = tau(1, 1); s[4] = tau(2, 2);
-    s[5] = tau(0, 1); s[6] = tau(0, 2); s[7] = tau(1, 2);
+    hencky_stvk::store_symmetric(tau, s + 2);
   }
 
   template <class T>

@@ -11,6 +11,7 @@
 // The return has the SVD of the new F_E, so it also stores that F_E's Kirchhoff stress (slots
 // 1-6) and P2G's kirchhoff() reads it: one SVD per particle-step, not two.
 #include "kernels/math/svd3.hpp"
+#include "kernels/mpm/materials/hencky_stvk.hpp"
 #include "kernels/mpm/materials/material.hpp"
 
 namespace splatsim::mpm {
@@ -70,8 +71,7 @@ struct VonMises {
   template <class T>
   KOKKOS_INLINE_FUNCTION static T energy_density(const Params<T>& p, const Mat3<T>& F, const T*) {
     const Vec3<T> e = hencky(svd3(F).s);
-    const T tr = e[0] + e[1] + e[2];
-    return p.mu * dot(e, e) + T(0.5) * p.lambda * tr * tr;
+    return hencky_stvk::energy(p.mu, p.lambda, e[0], e[1], e[2]);
   }
 
   // First Piola-Kirchhoff stress P = U diag((2 mu eps + lambda tr eps) / s) V^T (tests).
@@ -91,15 +91,7 @@ struct VonMises {
   // Kirchhoff stress tau = P F^T = U diag(2 mu eps_i + lambda tr eps) U^T from U and eps.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> stress(const Params<T>& p, const Mat3<T>& U, const Vec3<T>& e) {
-    const T lt = p.lambda * (e[0] + e[1] + e[2]);
-    const T t[3] = {T(2) * p.mu * e[0] + lt, T(2) * p.mu * e[1] + lt, T(2) * p.mu * e[2] + lt};
-    Mat3<T> tau;
-    for (int a = 0; a < 3; ++a)
-      for (int b = a; b < 3; ++b) {
-        tau(a, b) = U(a, 0) * t[0] * U(b, 0) + U(a, 1) * t[1] * U(b, 1) + U(a, 2) * t[2] * U(b, 2);
-        tau(b, a) = tau(a, b);
-      }
-    return tau;
+    return hencky_stvk::kirchhoff(p.mu, p.lambda, U, e[0], e[1], e[2]);
   }
   // The Kirchhoff stress of any F (tests, diagnostics); P2G uses the cached one below.
   template <class T>
@@ -110,17 +102,11 @@ struct VonMises {
   // Kirchhoff stress of the particle's F for P2G: the one project() stored with it.
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> kirchhoff(const Params<T>&, const Mat3<T>&, const T* s) {
-    Mat3<T> tau;
-    tau(0, 0) = s[1]; tau(1, 1) = s[2]; tau(2, 2) = s[3];
-    tau(0, 1) = tau(1, 0) = s[4];
-    tau(0, 2) = tau(2, 0) = s[5];
-    tau(1, 2) = tau(2, 1) = s[6];
-    return tau;
+    return hencky_stvk::load_symmetric(s + 1);
   }
   template <class T>
   KOKKOS_INLINE_FUNCTION static void store_stress(const Mat3<T>& tau, T* s) {
-    s[1] = tau(0, 0); s[2] = tau(1, 1); s[3] = tau(2, 2);
-    s[4] = tau(0, 1); s[5] = tau(0, 2); s[6] = tau(1, 2);
+    hencky_stvk::store_symmetric(tau, s + 1);
   }
 
   // Radial return: inside the yield surface F_trial is kept as it is; outside, the deviatoric
