@@ -260,6 +260,9 @@ void Hdf5StateWriter::write_h5(const StateFrame& frame, const std::string& final
                     obj.F.data(), "1", where);
       write_dataset(group.get(), "connectivity", {n}, H5T_STD_I64LE, H5T_NATIVE_INT64,
                     ids.data(), nullptr, where);
+      if (!obj.triangles.empty())  // a surface (cloth): its triangles as particle indices
+        write_dataset(group.get(), "triangles", {obj.triangles.size() / 3, 3}, H5T_STD_I64LE, H5T_NATIVE_INT64,
+                      obj.triangles.data(), nullptr, where);
       if (!obj.body_names.empty()) {  // an articulation: which body each row is, and its joint state
         std::string names;
         for (const std::string& b : obj.body_names) names += (names.empty() ? "" : ",") + b;

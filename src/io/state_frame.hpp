@@ -13,6 +13,8 @@ struct ObjectState {
   std::vector<double> x;  // count * 3, m
   std::vector<double> v;  // count * 3, m/s
   std::vector<double> F;  // count * 9, row-major deformation gradient (rigid bodies: rotation)
+  // Surface objects (XPBD cloth): 3 particle indices (0-based, into x) per triangle; empty otherwise.
+  std::vector<std::int64_t> triangles;
   // Articulations only (empty otherwise): body names (count) and joint state, MuJoCo's layout.
   std::vector<std::string> body_names;
   std::vector<double> qpos;  // rad / m, quaternions w x y z

@@ -16,6 +16,9 @@ const SolverRegistry& SolverRegistry::builtin() {
 #if SPLATSIM_WITH_RIGID
     register_rigid_solver(r);
 #endif
+#if SPLATSIM_WITH_XPBD
+    register_xpbd_solver(r);
+#endif
     for (const NotBuiltSolver& s : solvers_not_built()) r.add_not_built(s);
     return r;
   }();

@@ -1,0 +1,124 @@
+#include "solvers/xpbd/xpbd_keys.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "scene/scene_table.hpp"
+
+namespace splatsim {
+
+namespace {
+
+int positive_int(const SceneTable& t, const char* k, int def) {
+  const auto v = t.integer(k);
+  if (!v) return def;
+  t.check(*v >= 1 && *v <= 100000, k, "must be an integer in [1, 100000], got " + std::to_string(*v));
+  return static_cast<int>(*v);
+}
+
+Params parse_xpbd_table(const SceneTable* own, const SceneTable&, const Scene&) {
+  XpbdSettings s;
+  if (!own) return Params::of(s);
+  const SceneTable& t = *own;
+  s.substeps = positive_int(t, "substeps", s.substeps);
+  s.iterations = positive_int(t, "iterations", s.iterations);
+  if (auto f = t.choice("formulation", {"xpbd", "pbd"})) s.pbd = *f == 1;
+  if (auto p = t.choice("parallel", {"colouring", "jacobi"})) s.jacobi = *p == 1;
+  s.damping = t.number("damping", s.damping);
+  t.check(s.damping >= 0, "damping", "must be >= 0 1/s, got " + fmt_number(s.damping));
+  s.max_strain = positive(t, "max_strain", t.number("max_strain", s.max_strain));
+  return Params::of(s);
+}
+
+void parse_grid(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
+  for (const char* k : {"file", "scale", "radius", "height", "axis"})
+    if (t.has(k)) t.fail(k, "not allowed for shape \"grid\" (grid takes: center, size, resolution, rotation)");
+  x.grid = true;
+  o.shape.center = t.required_vec3("center");
+  x.size = t.required_vec3("size");
+  int zeros = 0;
+  for (double e : x.size) {
+    t.check(e >= 0, "size", "every edge must be >= 0, got " + fmt_number(e));
+    zeros += e == 0;
+  }
+  t.check(zeros == 1, "size", "exactly one edge must be 0 (the grid's normal axis), e.g. [1, 1, 0]");
+  const Vec3d r = t.required_vec3("resolution");
+  for (int a = 0; a < 3; ++a) {
+    const bool flat = x.size[a] == 0;
+    t.check(r[a] == std::floor(r[a]) && (flat ? r[a] == 1 : (r[a] >= 2 && r[a] <= 4096)), "resolution",
+            flat ? "must be 1 along the axis whose size is 0" : "must be whole numbers of particles in [2, 4096]");
+    x.resolution[a] = static_cast<int>(r[a]);
+  }
+  x.rotation_deg = t.vec3("rotation").value_or(x.rotation_deg);
+}
+
+Params parse_xpbd_object(const SceneTable& t, ObjectSpec& o, const KeyRegistry&) {
+  XpbdObjectSpec x;
+  if (t.choice("kind", {"cloth"})) x.kind = "cloth";  // the only kind so far
+  t.check(!t.has("select"), "select", "not allowed for xpbd objects (cloth comes from shape = \"grid\" or \"mesh\")");
+  t.required("shape");
+  const std::string shape = t.required_string("shape");
+  if (shape == "grid") {
+    parse_grid(t, x, o);
+  } else {
+    t.check(shape == "mesh", "shape", "must be one of \"grid\", \"mesh\" for xpbd cloth, got \"" + shape + "\"");
+    t.check(!t.has("resolution"), "resolution", "only allowed for shape = \"grid\"");
+    parse_object_shape(t, o.shape);
+  }
+  o.velocity = t.vec3("velocity").value_or(o.velocity);
+  parse_object_color(t, o);
+  x.density = positive(t, "density", t.number("density", x.density));
+  x.stretch_compliance = t.number("stretch_compliance", x.stretch_compliance);
+  t.check(x.stretch_compliance >= 0, "stretch_compliance", "must be >= 0 m/N, got " + fmt_number(x.stretch_compliance));
+  x.bending_compliance = t.number("bending_compliance", x.bending_compliance);
+  t.check(x.bending_compliance >= 0, "bending_compliance", "must be >= 0 1/(N m), got " + fmt_number(x.bending_compliance));
+  x.thickness = positive(t, "thickness", t.number("thickness", x.thickness));
+  for (const SceneTable& p : t.tables("pin", "[[object.pin]]")) {
+    p.allow_only({"point", "compliance"});
+    XpbdPin pin;
+    pin.loc = p.loc();
+    pin.point = p.required_vec3("point");
+    pin.compliance = p.number("compliance", 0);
+    p.check(pin.compliance >= 0, "compliance", "must be >= 0 m/N, got " + fmt_number(pin.compliance));
+    x.pins.push_back(pin);
+  }
+  return Params::of(x);
+}
+
+}  // namespace
+
+const XpbdSettings& xpbd_settings(const Scene& scene) {
+  static const XpbdSettings defaults;
+  const Params* p = scene.table("xpbd");
+  const XpbdSettings* s = p ? p->get<XpbdSettings>() : nullptr;
+  return s ? *s : defaults;
+}
+
+void set_xpbd_settings(Scene& scene, const XpbdSettings& settings) { scene.set_table("xpbd", Params::of(settings)); }
+
+const XpbdObjectSpec& xpbd_spec(const ObjectSpec& o) {
+  const XpbdObjectSpec* s = o.params.get<XpbdObjectSpec>();
+  if (!s) throw std::logic_error("object '" + o.name + "' is not an xpbd object (solver = \"" + o.solver + "\")");
+  return *s;
+}
+
+void set_xpbd_spec(ObjectSpec& o, XpbdObjectSpec spec) { o.params = Params::of(std::move(spec)); }
+
+void register_xpbd_keys(KeyRegistry& keys) {
+  keys.add_table({"xpbd", "solver xpbd",
+                  {"substeps", "iterations", "formulation", "parallel", "damping", "max_strain"},
+                  "`[xpbd]`",
+                  parse_xpbd_table});
+  ObjectKeys o;
+  o.solver = "xpbd";
+  o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "thickness", "pin"};
+  o.keys = {"name", "solver", "shape", "center", "size", "file", "scale", "rotation", "velocity", "color", "opacity"};
+  o.keys.insert(o.keys.end(), o.own_keys.begin(), o.own_keys.end());
+  o.doc_section = "XPBD objects";
+  o.standard_keys = false;
+  o.inside_domain = false;  // a rotated grid's extent is checked when the object is set up
+  o.parse = parse_xpbd_object;
+  keys.add_object(std::move(o));
+}
+
+}  // namespace splatsim

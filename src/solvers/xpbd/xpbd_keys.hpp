@@ -1,0 +1,49 @@
+#pragma once
+// The XPBD solver's scene keys (docs/scene-format.md, "XPBD objects"): the [xpbd] table and what a
+// solver = "xpbd" object takes, with the typed accessors of what the parser stored.
+#include <string>
+#include <vector>
+
+#include "scene/keys.hpp"
+#include "scene/scene.hpp"
+
+namespace splatsim {
+
+// [xpbd]
+struct XpbdSettings {
+  int substeps = 20;      // XPBD substeps per World substep ("small steps", Macklin et al. 2019)
+  int iterations = 1;     // constraint sweeps per XPBD substep
+  bool pbd = false;       // formulation = "pbd": lambda not accumulated (alpha acts as a stiffness per iteration)
+  bool jacobi = false;    // parallel = "jacobi": atomics + averaging instead of graph colouring
+  double damping = 0;     // 1/s, linear velocity damping v /= (1 + damping h)
+  double max_strain = 10; // guard: a distance constraint stretched by more than this (|C| / l0) is a NumericalError
+};
+
+struct XpbdPin {
+  Vec3d point{0, 0, 0};   // m; the object's particle nearest to it is attached there
+  double compliance = 0;  // m/N; 0: the particle is fixed (kinematic) at the point
+  SourceLoc loc;
+};
+
+// What a `solver = "xpbd"` object adds to the common keys.
+struct XpbdObjectSpec {
+  std::string kind = "cloth";
+  bool grid = false;            // shape = "grid": generated; else shape = "mesh" (o.shape)
+  Vec3d size{1, 1, 0};          // grid: edge lengths along x, y, z (exactly one 0: the grid's normal axis), m
+  int resolution[3] = {2, 2, 1};  // grid: particles along x, y, z (1 along the normal axis)
+  Vec3d rotation_deg{0, 0, 0};  // grid: extrinsic x-y-z Euler angles about `center`, degrees
+  double density = 0.1;         // areal density, kg/m^2
+  double stretch_compliance = 0;     // m/N (distance constraints on the triangle edges)
+  double bending_compliance = 1;     // rad^2/J = 1/(N m) (dihedral angle of two triangles sharing an edge)
+  double thickness = 0.005;     // m, distance kept from walls and colliders
+  std::vector<XpbdPin> pins;
+};
+
+const XpbdSettings& xpbd_settings(const Scene& scene);
+void set_xpbd_settings(Scene& scene, const XpbdSettings& settings);
+const XpbdObjectSpec& xpbd_spec(const ObjectSpec& o);
+void set_xpbd_spec(ObjectSpec& o, XpbdObjectSpec spec);
+
+void register_xpbd_keys(KeyRegistry& keys);
+
+}  // namespace splatsim

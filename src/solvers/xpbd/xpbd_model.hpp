@@ -1,0 +1,81 @@
+#pragma once
+// The host-side description of an XPBD system before it goes to the device: particles,
+// constraints per type (in the order of XpbdConstraints), triangles for the export, objects.
+// Built from the scene (build_xpbd_model) or in code (tests, bench). Host only: no Kokkos.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "assets/mesh.hpp"
+#include "common/geometry.hpp"
+
+namespace splatsim {
+
+struct XpbdHostConstraints {
+  std::string name;  // the type's name ("distance", ...)
+  int arity = 0, num_params = 0;
+  std::vector<int> idx;            // size() * arity particle indices
+  std::vector<double> params;      // size() * num_params rest values
+  std::vector<double> compliance;  // alpha per constraint
+  std::vector<int> object;         // owning object per constraint
+  std::vector<int> colour_start;   // after colour(): constraints of colour k are [start[k], start[k+1])
+  int size() const { return static_cast<int>(compliance.size()); }
+};
+
+struct XpbdObject {
+  std::string name;
+  std::string kind = "cloth";
+  int begin = 0, end = 0;          // particle range
+  int tri_begin = 0, tri_end = 0;  // triangle range
+  Vec3d color{0.8, 0.8, 0.8};
+  double opacity = 0.95;
+};
+
+struct XpbdModel {
+  std::vector<Vec3d> x, v;
+  std::vector<double> inv_mass;   // 1/kg, 0: kinematic
+  std::vector<double> radius;     // m
+  std::vector<XpbdHostConstraints> constraints;  // one per type of XpbdConstraints
+  std::vector<std::array<int, 3>> triangles;      // global particle indices
+  std::vector<XpbdObject> objects;
+
+  XpbdModel();  // one empty set per constraint type
+  int add_particle(const Vec3d& x, const Vec3d& v, double mass, double radius);  // mass 0: kinematic
+  // Appends a constraint of the type named `type` (throws std::logic_error for an unknown type or wrong sizes).
+  void add_constraint(const std::string& type, const std::vector<int>& particles, const std::vector<double>& params,
+                      double compliance, int object);
+  XpbdHostConstraints& set(const std::string& type);
+  const XpbdHostConstraints& set(const std::string& type) const;
+  int particle_count() const { return static_cast<int>(x.size()); }
+};
+
+// A flat grid of res[a] particles along each axis (one axis 1: its normal), edge lengths size,
+// centred at `center` and turned by the extrinsic x-y-z Euler angles rotation_deg; two triangles
+// per cell (alternating diagonals), wound counter-clockwise seen from +normal.
+TriMesh make_grid_mesh(const Vec3d& center, const Vec3d& size, const int res[3], const Vec3d& rotation_deg);
+
+struct ClothParams {
+  double density = 0.1;             // kg/m^2
+  double stretch_compliance = 0;    // m/N
+  double bending_compliance = 1;    // 1/(N m)
+  double thickness = 0.005;         // m
+  Vec3d velocity{0, 0, 0};          // m/s
+  struct Pin {
+    Vec3d point;
+    double compliance = 0;
+  };
+  std::vector<Pin> pins;
+};
+
+// Adds a cloth object: a particle per vertex (mass: density times a third of each adjacent
+// triangle's area), a distance constraint per edge, a dihedral bending constraint per edge shared
+// by two triangles (rest angle from the mesh), the pins (the nearest particle to each point:
+// kinematic at the point, or an attachment constraint). Returns the object's index.
+int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, const ClothParams& params,
+              const Vec3d& color, double opacity);
+
+// Greedy graph colouring of every constraint set (constraints sharing a particle get different
+// colours), then a stable sort by colour; fills colour_start. Deterministic.
+void colour_constraints(XpbdModel& model);
+
+}  // namespace splatsim

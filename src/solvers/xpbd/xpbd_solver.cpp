@@ -1,0 +1,385 @@
+#include "solvers/xpbd/xpbd_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "kernels/mpm/state.hpp"  // mpm::kWall* of the colliders
+#include "kernels/xpbd/collision.hpp"
+#include "kernels/xpbd/diagnostics.hpp"
+#include "kernels/xpbd/integrate.hpp"
+#include "kernels/xpbd/project.hpp"
+#include "kernels/xpbd/triangle_gaussians.hpp"
+#include "scene/scene_table.hpp"
+#include "solvers/registry.hpp"
+
+namespace splatsim {
+
+namespace {
+int response_of(WallKind k) {
+  switch (k) {
+    case WallKind::Sticky: return xpbd::kSticky;
+    case WallKind::Slip: return xpbd::kSlip;
+    case WallKind::Friction: return xpbd::kFriction;
+  }
+  return xpbd::kSlip;
+}
+
+template <class C>
+xpbd::ConstraintSet<C, Real, Device> upload(const XpbdHostConstraints& h) {
+  xpbd::ConstraintSet<C, Real, Device> s;
+  const int n = h.size();
+  s.idx = decltype(s.idx)(std::string("splatsim::xpbd::") + C::name + "_idx", n);
+  s.params = decltype(s.params)(std::string("splatsim::xpbd::") + C::name + "_params", n);
+  s.compliance = decltype(s.compliance)(std::string("splatsim::xpbd::") + C::name + "_compliance", n);
+  s.lambda = decltype(s.lambda)(std::string("splatsim::xpbd::") + C::name + "_lambda", n);
+  auto hi = Kokkos::create_mirror_view(s.idx);
+  auto hp = Kokkos::create_mirror_view(s.params);
+  auto hc = Kokkos::create_mirror_view(s.compliance);
+  for (int c = 0; c < n; ++c) {
+    for (int k = 0; k < C::arity; ++k) hi(c, k) = h.idx[size_t(c * C::arity + k)];
+    for (int k = 0; k < C::num_params; ++k) hp(c, k) = Real(h.params[size_t(c * C::num_params + k)]);
+    hc(c) = Real(h.compliance[size_t(c)]);
+  }
+  Kokkos::deep_copy(s.idx, hi);
+  Kokkos::deep_copy(s.params, hp);
+  Kokkos::deep_copy(s.compliance, hc);
+  return s;
+}
+
+std::string fmt_time(double t) {
+  std::ostringstream os;
+  os << t;
+  return os.str();
+}
+}  // namespace
+
+XpbdSolver::XpbdSolver(const Scene& scene, const Assets& assets, XpbdModel model) {
+  settings_ = xpbd_settings(scene);
+  gravity_ = vec3<Real>(Real(scene.sim.gravity[0]), Real(scene.sim.gravity[1]), Real(scene.sim.gravity[2]));
+  for (int a = 0; a < 3; ++a) {
+    lo_[a] = Real(scene.domain.min[a]);
+    hi_[a] = Real(scene.domain.max[a]);
+  }
+  wall_response_ = response_of(scene.domain.boundary);
+  wall_friction_ = Real(scene.domain.friction);
+  colliders_ = make_mpm_colliders(scene, assets);
+  setup(std::move(model));
+}
+
+XpbdSolver::XpbdSolver(const XpbdSettings& settings, const Vec3d& gravity, const Domain& domain, XpbdModel model,
+                       std::vector<MpmCollider> colliders)
+    : settings_(settings), colliders_(std::move(colliders)) {
+  gravity_ = vec3<Real>(Real(gravity[0]), Real(gravity[1]), Real(gravity[2]));
+  for (int a = 0; a < 3; ++a) {
+    lo_[a] = Real(domain.min[a]);
+    hi_[a] = Real(domain.max[a]);
+  }
+  wall_response_ = response_of(domain.boundary);
+  wall_friction_ = Real(domain.friction);
+  setup(std::move(model));
+}
+
+void XpbdSolver::setup(XpbdModel model) {
+  bool coloured = true;
+  for (const XpbdHostConstraints& s : model.constraints) coloured = coloured && !s.colour_start.empty();
+  if (!coloured) colour_constraints(model);
+  model_ = std::move(model);
+  const int n = model_.particle_count();
+  particles_.x = decltype(particles_.x)("splatsim::xpbd::x", n);
+  particles_.x_prev = decltype(particles_.x_prev)("splatsim::xpbd::x_prev", n);
+  particles_.v = decltype(particles_.v)("splatsim::xpbd::v", n);
+  particles_.w = decltype(particles_.w)("splatsim::xpbd::w", n);
+  particles_.radius = decltype(particles_.radius)("splatsim::xpbd::radius", n);
+  auto hx = Kokkos::create_mirror_view(particles_.x);
+  auto hv = Kokkos::create_mirror_view(particles_.v);
+  auto hw = Kokkos::create_mirror_view(particles_.w);
+  auto hr = Kokkos::create_mirror_view(particles_.radius);
+  double vmax2 = 0;
+  min_radius_ = n > 0 ? Real(1e30) : Real(0);
+  for (int i = 0; i < n; ++i) {
+    double v2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      hx(i, a) = Real(model_.x[size_t(i)][a]);
+      hv(i, a) = Real(model_.v[size_t(i)][a]);
+      v2 += model_.v[size_t(i)][a] * model_.v[size_t(i)][a];
+    }
+    vmax2 = std::max(vmax2, v2);
+    hw(i) = Real(model_.inv_mass[size_t(i)]);
+    hr(i) = Real(model_.radius[size_t(i)]);
+    min_radius_ = std::min(min_radius_, hr(i));
+  }
+  max_v2_ = Real(vmax2);
+  Kokkos::deep_copy(particles_.x, hx);
+  Kokkos::deep_copy(particles_.x_prev, hx);
+  Kokkos::deep_copy(particles_.v, hv);
+  Kokkos::deep_copy(particles_.w, hw);
+  Kokkos::deep_copy(particles_.radius, hr);
+  for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+    using C = decltype(c);
+    constexpr int k = constraint_index<C>(XpbdConstraints{});
+    std::get<k>(sets_) = upload<C>(model_.constraints[size_t(k)]);
+  });
+  if (settings_.jacobi) {
+    jacobi_dx_ = decltype(jacobi_dx_)("splatsim::xpbd::jacobi_dx", n);
+    jacobi_inv_count_ = decltype(jacobi_inv_count_)("splatsim::xpbd::jacobi_inv_count", n);
+    std::vector<int> count(size_t(n), 0);
+    for (const XpbdHostConstraints& s : model_.constraints)
+      for (int p : s.idx) ++count[size_t(p)];
+    auto hc = Kokkos::create_mirror_view(jacobi_inv_count_);
+    for (int i = 0; i < n; ++i) hc(i) = count[size_t(i)] > 0 ? Real(1) / Real(count[size_t(i)]) : Real(0);
+    Kokkos::deep_copy(jacobi_inv_count_, hc);
+  }
+  triangles_ = decltype(triangles_)("splatsim::xpbd::triangles", model_.triangles.size());
+  auto ht = Kokkos::create_mirror_view(triangles_);
+  for (size_t t = 0; t < model_.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) ht(t, k) = model_.triangles[t][size_t(k)];
+  Kokkos::deep_copy(triangles_, ht);
+}
+
+std::size_t XpbdSolver::device_bytes() const {
+  std::size_t b = static_cast<std::size_t>(particles_.size()) * (11 * sizeof(Real));
+  for (const XpbdHostConstraints& s : model_.constraints)
+    b += static_cast<std::size_t>(s.size()) * (s.arity * sizeof(int) + (s.num_params + 2) * sizeof(Real));
+  b += jacobi_dx_.span() * sizeof(Real) + jacobi_inv_count_.span() * sizeof(Real) + triangles_.span() * sizeof(int);
+  return b;
+}
+
+double XpbdSolver::stable_dt(double cfl) const {
+  // A particle should not cross more than its thickness per XPBD substep (no tunnelling).
+  const double vmax = std::sqrt(double(max_v2_));
+  if (!(vmax > 0) || !std::isfinite(vmax) || !(min_radius_ > 0)) return 1e30;
+  return cfl * settings_.substeps * double(min_radius_) / vmax;
+}
+
+void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2) {
+  const bool accumulate = !settings_.pbd;
+  for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+    using C = decltype(c);
+    constexpr int k = constraint_index<C>(XpbdConstraints{});
+    const auto& set = std::get<k>(sets_);
+    if (set.size() == 0) return;
+    if (settings_.jacobi) {
+      xpbd::project_jacobi<C>(exec, set, particles_, jacobi_dx_, inv_h2, accumulate);
+      xpbd::apply_jacobi(exec, particles_, jacobi_dx_, jacobi_inv_count_);
+      return;
+    }
+    const std::vector<int>& start = model_.constraints[size_t(k)].colour_start;
+    for (size_t col = 0; col + 1 < start.size(); ++col)
+      xpbd::project_colour<C>(exec, set, particles_, start[col], start[col + 1], inv_h2, accumulate);
+  });
+}
+
+void XpbdSolver::project(const StepContext& ctx) {
+  const ExecSpace& exec = ctx.exec;
+  const Real h = Real(ctx.dt / settings_.substeps);
+  const Real inv_h2 = Real(1) / (h * h);
+  Real max_v2 = 0;
+  for (int s = 0; s < settings_.substeps; ++s) {
+    xpbd::predict(exec, particles_, h, gravity_);
+    for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+      constexpr int k = constraint_index<decltype(c)>(XpbdConstraints{});
+      if (std::get<k>(sets_).size() > 0) Kokkos::deep_copy(exec, std::get<k>(sets_).lambda, Real(0));
+    });
+    for (int it = 0; it < settings_.iterations; ++it) {
+      sweep(exec, inv_h2);
+      xpbd::collide_walls(exec, particles_, lo_, hi_, wall_response_, wall_friction_);
+      for (const MpmCollider& col : colliders_) {
+        const int response = col.wall == mpm::kWallSticky ? xpbd::kSticky
+                             : col.wall == mpm::kWallSlip ? xpbd::kSlip
+                                                          : xpbd::kFriction;
+        xpbd::collide_sdf(exec, particles_, col.sdf, response, col.friction);
+      }
+    }
+    max_v2 = std::max(max_v2, xpbd::update_velocity(exec, particles_, h, Real(settings_.damping)));
+  }
+  max_v2_ = max_v2;
+}
+
+void XpbdSolver::check(const StepContext& ctx) const {
+  const ExecSpace& exec = ctx.exec;
+  const double t = ctx.t_end();
+  if (!(max_v2_ < xpbd::non_finite_flag<Real>())) {
+    for (const XpbdObject& o : model_.objects) {
+      const int bad = xpbd::first_nonfinite(exec, particles_, o.begin, o.end);
+      if (bad < 0) continue;
+      std::ostringstream os;
+      os << "numerical failure: object '" << o.name << "' (xpbd), particle " << (bad - o.begin)
+         << ", has a non-finite position or velocity at t = " << fmt_time(t) << " s (last substep dt = " << ctx.dt
+         << " s, " << settings_.substeps << " XPBD substeps). Try a smaller simulation.max_dt, more xpbd.substeps or a larger compliance.";
+      throw NumericalError(os.str());
+    }
+  }
+  // Exploding constraint error: a length constraint strained beyond max_strain.
+  for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+    using C = decltype(c);
+    if constexpr (C::strain_guard) {
+      constexpr int k = constraint_index<C>(XpbdConstraints{});
+      Real strain = 0;
+      int which = -1;
+      xpbd::max_strain<C>(exec, std::get<k>(sets_), particles_, strain, which);
+      if (which < 0 || strain <= Real(settings_.max_strain)) return;
+      const XpbdHostConstraints& h = model_.constraints[size_t(k)];
+      const XpbdObject& o = model_.objects[size_t(h.object[size_t(which)])];
+      std::ostringstream os;
+      os << "numerical failure: object '" << o.name << "' (xpbd), " << C::name << " constraint between particles "
+         << (h.idx[size_t(which * C::arity)] - o.begin) << " and " << (h.idx[size_t(which * C::arity + 1)] - o.begin)
+         << " is strained by " << strain << " (|C| / rest length, limit xpbd.max_strain = " << settings_.max_strain
+         << ") at t = " << fmt_time(t) << " s (last substep dt = " << ctx.dt << " s). Try more xpbd.substeps or a smaller simulation.max_dt.";
+      throw NumericalError(os.str());
+    }
+  });
+}
+
+std::vector<Vec3d> XpbdSolver::positions() const {
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
+  std::vector<Vec3d> out(size_t(particles_.size()));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = {double(hx(i, 0)), double(hx(i, 1)), double(hx(i, 2))};
+  return out;
+}
+
+std::vector<Vec3d> XpbdSolver::velocities() const {
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.v);
+  std::vector<Vec3d> out(size_t(particles_.size()));
+  for (size_t i = 0; i < out.size(); ++i) out[i] = {double(hv(i, 0)), double(hv(i, 1)), double(hv(i, 2))};
+  return out;
+}
+
+int XpbdSolver::colours(const std::string& type) const {
+  return static_cast<int>(model_.set(type).colour_start.size()) - 1;
+}
+
+void XpbdSolver::append_state(StateFrame& frame) const {
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.x);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.v);
+  for (const XpbdObject& o : model_.objects) {
+    ObjectState s;
+    s.name = o.name;
+    s.solver = "xpbd";
+    s.count = static_cast<size_t>(o.end - o.begin);
+    for (int p = o.begin; p < o.end; ++p)
+      for (int a = 0; a < 3; ++a) {
+        s.x.push_back(hx(p, a));
+        s.v.push_back(hv(p, a));
+        for (int b = 0; b < 3; ++b) s.F.push_back(a == b ? 1.0 : 0.0);  // particles carry no deformation gradient
+      }
+    for (int t = o.tri_begin; t < o.tri_end; ++t)
+      for (int k = 0; k < 3; ++k) s.triangles.push_back(model_.triangles[size_t(t)][size_t(k)] - o.begin);
+    frame.objects.push_back(std::move(s));
+  }
+}
+
+void XpbdSolver::append_gaussians(GaussianCloud& cloud) const {
+  const int nt = static_cast<int>(triangles_.extent(0));
+  if (nt == 0) return;
+  Kokkos::View<float* [3], Device> centre("splatsim::xpbd::export_centre", nt);
+  Kokkos::View<float* [3], Device> log_scale("splatsim::xpbd::export_scale", nt);
+  Kokkos::View<float* [4], Device> rot("splatsim::xpbd::export_rot", nt);
+  // spread 1.5: neighbouring surfels overlap; flat 0.05: sigma along the normal.
+  xpbd::triangle_gaussians(ExecSpace(), particles_.x, triangles_, Real(1.5), Real(0.05), centre, log_scale, rot);
+  auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), centre);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), log_scale);
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), rot);
+  for (const XpbdObject& o : model_.objects) {
+    const float logit = static_cast<float>(std::log(o.opacity / (1 - o.opacity)));
+    size_t g = cloud.count;
+    cloud.resize(g + size_t(o.tri_end - o.tri_begin));
+    for (int t = o.tri_begin; t < o.tri_end; ++t, ++g) {
+      for (int a = 0; a < 3; ++a) {
+        cloud.xyz[g * 3 + a] = hc(t, a);
+        cloud.f_dc[g * 3 + a] = static_cast<float>((o.color[a] - 0.5) / kShC0);
+        cloud.scale[g * 3 + a] = hs(t, a);
+      }
+      for (int c = 0; c < 4; ++c) cloud.rot[g * 4 + c] = hr(t, c);
+      cloud.opacity[g] = logit;
+    }
+  }
+}
+
+EnergyBudget XpbdSolver::energy() const {
+  const std::vector<Vec3d> x = positions(), v = velocities();
+  EnergyBudget e;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double w = model_.inv_mass[i];
+    if (!(w > 0)) continue;
+    const double m = 1 / w;
+    e.kinetic += 0.5 * m * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    e.potential -= m * (gravity_[0] * x[i][0] + gravity_[1] * x[i][1] + gravity_[2] * x[i][2]);
+  }
+  // Stored energy C^2 / (2 alpha) of every compliant constraint.
+  for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+    using C = decltype(c);
+    const XpbdHostConstraints& s = model_.constraints[size_t(constraint_index<C>(XpbdConstraints{}))];
+    for (int k = 0; k < s.size(); ++k) {
+      const double alpha = s.compliance[size_t(k)];
+      if (!(alpha > 0)) continue;
+      Vec3<double> p[C::arity], g[C::arity];
+      for (int j = 0; j < C::arity; ++j) {
+        const Vec3d& q = x[size_t(s.idx[size_t(k * C::arity + j)])];
+        p[j] = vec3<double>(q[0], q[1], q[2]);
+      }
+      const double value = C::template evaluate<double>(p, &s.params[size_t(k * C::num_params)], g);
+      e.elastic += value * value / (2 * alpha);
+    }
+  });
+  return e;
+}
+
+std::vector<std::string> xpbd_effects(const Scene& scene, const std::vector<int>& objects) {
+  std::set<std::string> kinds;
+  for (int i : objects) kinds.insert(xpbd_spec(scene.objects[size_t(i)]).kind);
+  std::vector<std::string> effects;
+  for (const std::string& k : kinds) effects.push_back("xpbd:" + k);
+  const XpbdSettings& s = xpbd_settings(scene);
+  effects.push_back(std::string("xpbd_parallel:") + (s.jacobi ? "jacobi" : "colouring"));
+  const Vec3d& g = scene.sim.gravity;
+  if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
+  if (!scene.colliders.empty()) effects.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
+  return effects;
+}
+
+XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::vector<int>& objects) {
+  XpbdModel model;
+  for (int id : objects) {
+    const ObjectSpec& o = scene.objects[size_t(id)];
+    const XpbdObjectSpec& spec = xpbd_spec(o);
+    TriMesh mesh;
+    if (spec.grid) {
+      mesh = make_grid_mesh(o.shape.center, spec.size, spec.resolution, spec.rotation_deg);
+    } else {
+      mesh = assets.object_meshes.at(size_t(id))->mesh;
+    }
+    const std::string key = "object[" + std::to_string(id) + "]";
+    const Aabb dom{scene.domain.min, scene.domain.max};
+    if (!dom.contains(mesh_bounds(mesh)))
+      throw SceneError(o.loc, key + ".center", "the cloth is not inside the domain");
+    ClothParams p;
+    p.density = spec.density;
+    p.stretch_compliance = spec.stretch_compliance;
+    p.bending_compliance = spec.bending_compliance;
+    p.thickness = spec.thickness;
+    p.velocity = o.velocity;
+    for (const XpbdPin& pin : spec.pins) p.pins.push_back({pin.point, pin.compliance});
+    add_cloth(model, o.name, mesh, p, o.color, o.opacity);
+  }
+  return model;
+}
+
+void register_xpbd_solver(SolverRegistry& registry) {
+  SolverInfo info;
+  info.name = "xpbd";
+  info.description = "XPBD cloth: distance, dihedral bending and pins, small steps (SPEC 5.3)";
+  info.effects = xpbd_effects;
+  info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
+    return std::make_unique<XpbdSolver>(scene, assets, build_xpbd_model(scene, assets, objects));
+  };
+  info.validate = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) {
+    build_xpbd_model(scene, assets, objects);
+    return std::vector<std::string>{};
+  };
+  info.scene_keys = register_xpbd_keys;
+  registry.add(std::move(info));
+}
+
+}  // namespace splatsim

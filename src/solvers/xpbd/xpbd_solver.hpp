@@ -1,0 +1,79 @@
+#pragma once
+// XPBD driver (SPEC 5.3): cloth particles, constraints of every type in XpbdConstraints (coloured
+// once at setup), static colliders. One World substep of length dt runs `substeps` XPBD substeps
+// of h = dt / substeps in `project`, each: predict, lambda = 0, `iterations` sweeps over every
+// constraint set (Gauss-Seidel colour by colour, or Jacobi), collisions, velocity update.
+#include <memory>
+#include <tuple>
+#include <vector>
+
+#include "backends/exec_space.hpp"
+#include "kernels/xpbd/state.hpp"
+#include "scene/scene.hpp"
+#include "solvers/mpm/mpm_colliders.hpp"
+#include "solvers/solver.hpp"
+#include "solvers/xpbd/constraints.hpp"
+#include "solvers/xpbd/xpbd_keys.hpp"
+#include "solvers/xpbd/xpbd_model.hpp"
+
+namespace splatsim {
+
+template <class List>
+struct XpbdSetsOf;
+template <class... Cs>
+struct XpbdSetsOf<XpbdConstraintList<Cs...>> {
+  using type = std::tuple<xpbd::ConstraintSet<Cs, Real, Device>...>;
+};
+
+class XpbdSolver final : public Solver {
+ public:
+  using Particles = xpbd::Particles<Real, Device>;
+  using Sets = XpbdSetsOf<XpbdConstraints>::type;
+
+  // `model` is coloured here (colour_constraints) unless it already is.
+  XpbdSolver(const Scene& scene, const Assets& assets, XpbdModel model);
+  // For systems built in code (tests, bench): settings, gravity, the domain box and its walls given directly.
+  XpbdSolver(const XpbdSettings& settings, const Vec3d& gravity, const Domain& domain, XpbdModel model,
+             std::vector<MpmCollider> colliders = {});
+
+  std::string name() const override { return "xpbd"; }
+  std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
+  std::size_t device_bytes() const override;
+  double stable_dt(double cfl) const override;
+  void project(const StepContext& ctx) override;  // all XPBD substeps of the World substep
+  void check(const StepContext& ctx) const override;
+  void append_state(StateFrame& frame) const override;
+  void append_gaussians(GaussianCloud& cloud) const override;
+  EnergyBudget energy() const override;
+
+  const Particles& particles() const { return particles_; }
+  const XpbdModel& model() const { return model_; }  // as set up (host; positions of the start)
+  const XpbdSettings& settings() const { return settings_; }
+  std::vector<Vec3d> positions() const;  // host copy of the current positions
+  std::vector<Vec3d> velocities() const;
+  int colours(const std::string& type) const;  // colours of a constraint set
+
+ private:
+  void setup(XpbdModel model);
+  void sweep(const ExecSpace& exec, Real inv_h2);  // one iteration over every constraint set
+  XpbdSettings settings_;
+  Vec3<Real> gravity_;
+  Vec3<Real> lo_, hi_;
+  int wall_response_ = 1;
+  Real wall_friction_ = 0;
+  XpbdModel model_;  // host description (connectivity, objects, colour ranges)
+  Particles particles_;
+  Sets sets_;
+  std::vector<MpmCollider> colliders_;
+  Kokkos::View<Real* [3], Device> jacobi_dx_;      // Jacobi only
+  Kokkos::View<Real*, Device> jacobi_inv_count_;  // Jacobi only: 1 / constraints per particle
+  Kokkos::View<int* [3], Device> triangles_;
+  Real max_v2_ = 0;
+  Real min_radius_ = 0;
+};
+
+std::vector<std::string> xpbd_effects(const Scene& scene, const std::vector<int>& objects);
+// The model of the scene's xpbd objects (throws SceneError for bad placements).
+XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::vector<int>& objects);
+
+}  // namespace splatsim

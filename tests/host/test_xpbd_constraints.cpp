@@ -1,0 +1,226 @@
+// XPBD against analytic answers (SPEC 5.3, issue 12): the static stretch of a hanging mass on a
+// compliant distance constraint (alpha m g, whatever the iteration count and step; plain PBD's
+// depends on both, exactly as k = w / (w + alpha~) per iteration predicts), the period of a rigid
+// pendulum (complete elliptic integral), the dihedral bending gradient against finite
+// differences.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "solvers/xpbd/xpbd_solver.hpp"
+
+namespace splatsim {
+namespace {
+
+constexpr double kG = 9.81;
+constexpr double kPi = 3.14159265358979323846;
+
+Domain big_domain() {
+  Domain d;
+  d.min = {-3, -3, -3};
+  d.max = {3, 3, 3};
+  return d;
+}
+
+// A kinematic anchor at the origin and a mass m hanging below it on one distance constraint.
+XpbdModel hanging_mass(double rest, double mass, double alpha) {
+  XpbdModel m;
+  m.objects.push_back(XpbdObject{"link"});
+  m.add_particle({0, 0, 0}, {0, 0, 0}, 0, 1e-3);
+  m.add_particle({0, 0, -rest}, {0, 0, 0}, mass, 1e-3);
+  m.add_constraint("distance", {0, 1}, {rest}, alpha, 0);
+  m.objects[0].end = 2;
+  return m;
+}
+
+// Stretch |x1 - x0| - rest after `seconds`, World substeps of dt.
+double settled_stretch(const XpbdSettings& s, double dt, double seconds, double rest, double mass, double alpha) {
+  XpbdSolver solver(s, {0, 0, -kG}, big_domain(), hanging_mass(rest, mass, alpha));
+  StepContext ctx;
+  ctx.dt = dt;
+  const int steps = static_cast<int>(std::lround(seconds / dt));
+  for (int k = 0; k < steps; ++k) {
+    ctx.t = k * dt;
+    ctx.step = k;
+    solver.project(ctx);
+  }
+  const std::vector<Vec3d> x = solver.positions();
+  const double d = std::sqrt(std::pow(x[1][0] - x[0][0], 2) + std::pow(x[1][1] - x[0][1], 2) + std::pow(x[1][2] - x[0][2], 2));
+  return d - rest;
+}
+
+TEST(XpbdHangingMass, StaticStretchIsAlphaMgForAnyIterationsAndStep) {
+  const double rest = 0.5, mass = 2.0, alpha = 5e-4;  // alpha m g = 9.81 mm
+  const double expected = alpha * mass * kG;
+  struct Case {
+    int substeps, iterations;
+    double dt;
+  };
+  for (const Case c : {Case{1, 1, 1e-3}, Case{20, 1, 1e-2}, Case{5, 10, 1e-2}, Case{1, 20, 4e-3}, Case{50, 1, 1.0 / 30}}) {
+    XpbdSettings s;
+    s.substeps = c.substeps;
+    s.iterations = c.iterations;
+    s.damping = 40;  // 1/s, near critical for sqrt(1/(alpha m)) = 22 rad/s: settles within 1 s; leaves the rest state alone
+    const double stretch = settled_stretch(s, c.dt, 1.0, rest, mass, alpha);
+    EXPECT_NEAR(stretch, expected, 0.01 * expected)
+        << "substeps " << c.substeps << ", iterations " << c.iterations << ", dt " << c.dt;
+    std::printf("substeps %d iterations %d dt %.4f: stretch %.6e m (alpha m g %.6e, error %.1e)\n", c.substeps,
+                c.iterations, c.dt, stretch, expected, (stretch - expected) / expected);
+  }
+}
+
+TEST(XpbdHangingMass, PlainPbdStretchDependsOnIterationsAsAStiffnessPerIteration) {
+  const double rest = 0.5, mass = 2.0, alpha = 5e-4;
+  const double h = 1e-3;
+  double stretch[2] = {0, 0};
+  const int iters[2] = {1, 10};
+  for (int k = 0; k < 2; ++k) {
+    XpbdSettings s;
+    s.pbd = true;
+    s.substeps = 1;
+    s.iterations = iters[k];
+    s.damping = 40;
+    stretch[k] = settled_stretch(s, h, 1.0, rest, mass, alpha);
+    // Rest state of PBD: s = (s + g h^2) q with q = (1 - k)^n, k = w / (w + alpha / h^2).
+    const double w = 1 / mass, kk = w / (w + alpha / (h * h));
+    const double q = std::pow(1 - kk, iters[k]);
+    const double predicted = kG * h * h * q / (1 - q);
+    EXPECT_NEAR(stretch[k], predicted, 0.01 * predicted) << iters[k] << " iterations";
+  }
+  // 1 iteration: 9.81 mm like XPBD (k is XPBD's first step); 10 iterations: far stiffer.
+  EXPECT_GT(stretch[0] / stretch[1], 5.0);
+}
+
+// Complete elliptic integral of the first kind K(k) by the arithmetic-geometric mean.
+double elliptic_k(double k) {
+  double a = 1, b = std::sqrt(1 - k * k);
+  for (int i = 0; i < 40; ++i) {
+    const double an = 0.5 * (a + b);
+    b = std::sqrt(a * b);
+    a = an;
+  }
+  return kPi / (2 * a);
+}
+
+// The period between the first two upward crossings of x = 0 (linear interpolation between
+// World steps of 2 ms), with XPBD substeps of h = 2 ms / substeps.
+double pendulum_period(double theta0_deg, int substeps) {
+  const double L = 1, th = theta0_deg * kPi / 180;
+  XpbdModel m;
+  m.objects.push_back(XpbdObject{"pendulum"});
+  m.add_particle({0, 0, 0}, {0, 0, 0}, 0, 1e-3);
+  m.add_particle({L * std::sin(th), 0, -L * std::cos(th)}, {0, 0, 0}, 1.0, 1e-3);
+  m.add_constraint("distance", {0, 1}, {L}, 0.0, 0);
+  m.objects[0].end = 2;
+  XpbdSettings s;
+  s.substeps = substeps;
+  XpbdSolver solver(s, {0, 0, -kG}, big_domain(), std::move(m));
+  StepContext ctx;
+  ctx.dt = 2e-3;
+  double prev_x = solver.positions()[1][0];
+  std::vector<double> crossings;
+  for (int k = 0; k < 4000 && crossings.size() < 2; ++k) {
+    ctx.t = k * ctx.dt;
+    solver.project(ctx);
+    const double x = solver.positions()[1][0];
+    if (prev_x < 0 && x >= 0) crossings.push_back(ctx.t + ctx.dt * (-prev_x) / (x - prev_x));
+    prev_x = x;
+  }
+  EXPECT_EQ(crossings.size(), 2u);
+  return crossings.size() == 2 ? crossings[1] - crossings[0] : 0;
+}
+
+// T = 2 K(sin(theta0 / 2)) / pi T0. The projection's period error is first order in h (at 90
+// degrees: -3.6e-3 with h = 2e-4 s, -9.2e-4 with h = 5e-5 s), so 90 degrees takes h = 1e-4 s.
+void expect_period(double deg, int substeps) {
+  const double T0 = 2 * kPi * std::sqrt(1.0 / kG);
+  const double exact = 2 * elliptic_k(std::sin(0.5 * deg * kPi / 180)) / kPi * T0;
+  const double T = pendulum_period(deg, substeps);
+  EXPECT_NEAR(T, exact, 0.005 * exact) << deg << " degrees";
+  std::printf("pendulum %.0f deg, h = %.1e s: period %.6f s, exact %.6f s, error %.2e\n", deg, 2e-3 / substeps, T, exact,
+              (T - exact) / exact);
+}
+
+TEST(XpbdPendulum, RigidPeriodMatchesTheEllipticIntegralAt10Degrees) { expect_period(10, 10); }
+TEST(XpbdPendulum, RigidPeriodMatchesTheEllipticIntegralAt90Degrees) { expect_period(90, 20); }
+
+TEST(XpbdPendulum, RigidLinkKeepsItsLength) {
+  XpbdModel m;
+  m.objects.push_back(XpbdObject{"pendulum"});
+  m.add_particle({0, 0, 0}, {0, 0, 0}, 0, 1e-3);
+  m.add_particle({1, 0, 0}, {0, 0, 0}, 1.0, 1e-3);
+  m.add_constraint("distance", {0, 1}, {1.0}, 0.0, 0);
+  m.objects[0].end = 2;
+  XpbdSettings s;
+  s.substeps = 10;
+  XpbdSolver solver(s, {0, 0, -kG}, big_domain(), std::move(m));
+  StepContext ctx;
+  ctx.dt = 1e-3;
+  double worst = 0;
+  for (int k = 0; k < 300; ++k) {
+    solver.project(ctx);
+    const Vec3d p = solver.positions()[1];
+    worst = std::max(worst, std::fabs(std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - 1));
+  }
+  EXPECT_LT(worst, 1e-12);  // one constraint, alpha = 0: projected exactly every substep
+}
+
+TEST(XpbdBending, DihedralGradientMatchesFiniteDifferencesAndSumsToZero) {
+  Vec3<double> p[4] = {vec3(0.3, 1.0, 0.2), vec3(0.6, -0.9, 0.5), vec3(0.0, 0.05, 0.0), vec3(1.1, 0.0, -0.1)};
+  Vec3<double> g[4];
+  bool ok = false;
+  const double theta = xpbd::DihedralBending::angle<double>(p, g, ok);
+  ASSERT_TRUE(ok);
+  EXPECT_GT(std::fabs(theta), 0.3);  // a clearly bent configuration
+  const double eps = 1e-6;
+  for (int k = 0; k < 4; ++k)
+    for (int a = 0; a < 3; ++a) {
+      Vec3<double> q[4] = {p[0], p[1], p[2], p[3]};
+      q[k][a] += eps;
+      const double up = xpbd::DihedralBending::angle<double>(q, nullptr, ok);
+      q[k][a] -= 2 * eps;
+      const double down = xpbd::DihedralBending::angle<double>(q, nullptr, ok);
+      EXPECT_NEAR(g[k][a], (up - down) / (2 * eps), 1e-7) << "particle " << k << " axis " << a;
+    }
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[0][a] + g[1][a] + g[2][a] + g[3][a], 0, 1e-12);
+  // Flat: angle 0, and folding the wings the same way about the edge gives opposite signs of theta's change.
+  Vec3<double> flat[4] = {vec3(0.5, 1.0, 0.0), vec3(0.5, -1.0, 0.0), vec3(0.0, 0.0, 0.0), vec3(1.0, 0.0, 0.0)};
+  EXPECT_NEAR(xpbd::DihedralBending::angle<double>(flat, nullptr, ok), 0, 1e-15);
+}
+
+TEST(XpbdBending, CompliantBendingHoldsAFoldedPairAtRestAngle) {
+  // Two triangles folded to 60 degrees: the rest angle is kept while a small push is undone.
+  XpbdModel m;
+  m.objects.push_back(XpbdObject{"hinge"});
+  const double c = std::cos(kPi / 3), s = std::sin(kPi / 3);
+  m.add_particle({0.5, 1, 0}, {0, 0, 0}, 1, 1e-3);
+  m.add_particle({0.5, -c, s}, {0, 0, 0}, 1, 1e-3);
+  m.add_particle({0, 0, 0}, {0, 0, 0}, 0, 1e-3);
+  m.add_particle({1, 0, 0}, {0, 0, 0}, 0, 1e-3);
+  Vec3<double> p[4];
+  for (int k = 0; k < 4; ++k) p[k] = vec3(m.x[size_t(k)][0], m.x[size_t(k)][1], m.x[size_t(k)][2]);
+  bool ok = false;
+  const double theta0 = xpbd::DihedralBending::angle<double>(p, nullptr, ok);
+  EXPECT_NEAR(std::fabs(theta0), kPi / 3, 1e-12);
+  m.add_constraint("bending", {0, 1, 2, 3}, {theta0}, 0.0, 0);
+  m.add_constraint("distance", {0, 2}, {std::sqrt(1.25)}, 0.0, 0);
+  m.add_constraint("distance", {0, 3}, {std::sqrt(1.25)}, 0.0, 0);
+  m.add_constraint("distance", {1, 2}, {std::sqrt(1.25)}, 0.0, 0);
+  m.add_constraint("distance", {1, 3}, {std::sqrt(1.25)}, 0.0, 0);
+  m.x[1][2] += 0.1;  // pushed off the rest angle
+  m.objects[0].end = 4;
+  XpbdSettings st;
+  st.substeps = 20;
+  st.damping = 5;
+  XpbdSolver solver(st, {0, 0, 0}, big_domain(), std::move(m));
+  StepContext ctx;
+  ctx.dt = 1e-2;
+  for (int k = 0; k < 300; ++k) solver.project(ctx);
+  const std::vector<Vec3d> x = solver.positions();
+  for (int k = 0; k < 4; ++k) p[k] = vec3(x[size_t(k)][0], x[size_t(k)][1], x[size_t(k)][2]);
+  EXPECT_NEAR(xpbd::DihedralBending::angle<double>(p, nullptr, ok), theta0, 1e-6);
+}
+
+}  // namespace
+}  // namespace splatsim
