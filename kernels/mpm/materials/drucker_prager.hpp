@@ -28,6 +28,7 @@
 // The return always rebuilds F = U diag(s_new) V^T with positive s_new, so an inverted trial
 // comes back un-inverted; a case-I trial with v_c = 0 and det F > 0 is returned bit for bit.
 // Exported Gaussians keep their rest shape: a grain's look does not stretch with the continuum.
+#include "kernels/math/log_spd.hpp"
 #include "kernels/math/svd3.hpp"
 #include "kernels/mpm/materials/hencky_stvk.hpp"
 #include "kernels/mpm/materials/material.hpp"
@@ -135,16 +136,37 @@ struct DruckerPrager {
     hencky_stvk::store_symmetric(tau, s + 2);
   }
 
+  // Case I without the SVD (the common case at rest): the Hencky strain tensor log(F F^T) / 2
+  // from the series of log_spd.hpp gives tr eps and |dev eps| for the test, and tau =
+  // mu log(F F^T) + lambda/2 tr log(F F^T) I. False (nothing stored) when F is far from a
+  // rotation, inverted, carries a volume correction, or is outside the cone.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static bool inside_cone_without_svd(const Params<T>& p, const Mat3<T>& F, T alpha, T apex,
+                                                             T* state) {
+    if (state[1] != T(0) || !(det(F) > T(0))) return false;
+    Mat3<T> L;
+    if (!log_spd_near_identity(mul_abt(F, F), L)) return false;
+    const T tr = T(0.5) * trace(L);
+    const T dev2 = T(0.25) * ddot(L, L) - tr * tr / T(3);
+    const T e_tr = tr - T(3) * apex;
+    if (!(e_tr < T(0))) return false;
+    const T dgamma = kmath::sqrt(kmath::fmax(dev2, T(0))) + alpha * (T(3) * p.lambda + T(2) * p.mu) / (T(2) * p.mu) * e_tr;
+    if (!(dgamma <= T(0))) return false;
+    store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, L), state);
+    return true;
+  }
+
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> project(const Params<T>& p, const Mat3<T>& F_trial, T* state) {
-    const Svd3<T> d = svd3(F_trial);
-    const T eps[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
     T alpha = p.alpha0, apex = p.apex0;
     if (p.hardening) {
       const T phi = friction_angle(p, state[0]);
       alpha = alpha_of(phi);
       apex = apex_strain(p, phi);
     }
+    if (inside_cone_without_svd(p, F_trial, alpha, apex, state)) return F_trial;
+    const Svd3<T> d = svd3(F_trial);
+    const T eps[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
     const T vc = state[1];
     T e[3];
     for (int k = 0; k < 3; ++k) e[k] = eps[k] - apex + vc / T(3);

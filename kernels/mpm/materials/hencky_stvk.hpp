@@ -27,6 +27,15 @@ KOKKOS_INLINE_FUNCTION Mat3<T> kirchhoff(T mu, T lambda, const Mat3<T>& U, T e0,
   return tau;
 }
 
+// The same tau from the tensor L = log(F F^T) = 2 U diag(eps) U^T: mu L + lambda/2 tr(L) I.
+template <class T>
+KOKKOS_INLINE_FUNCTION Mat3<T> kirchhoff_from_log(T mu, T lambda, const Mat3<T>& L) {
+  Mat3<T> tau = mu * L;
+  const T lt = T(0.5) * lambda * trace(L);
+  tau(0, 0) += lt; tau(1, 1) += lt; tau(2, 2) += lt;
+  return tau;
+}
+
 // s[0..5] = xx yy zz xy xz yz.
 template <class T>
 KOKKOS_INLINE_FUNCTION void store_symmetric(const Mat3<T>& tau, T* s) {
