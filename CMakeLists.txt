@@ -24,7 +24,8 @@ option(SPLATSIM_BUILD_BENCH "Build the benchmark programs" ON)
 option(SPLATSIM_WITH_MPM "Build the MPM solver (src/solvers/mpm)" ON)
 option(SPLATSIM_WITH_RIGID "Build the articulated rigid-body solver (src/solvers/rigid)" ON)
 option(SPLATSIM_WITH_XPBD "Build the XPBD solver: cloth (src/solvers/xpbd)" ON)
-set(SPLATSIM_SOLVER_NAMES mpm rigid xpbd)
+option(SPLATSIM_WITH_SPH "Build the SPH fluid solver (src/solvers/sph)" ON)
+set(SPLATSIM_SOLVER_NAMES mpm rigid xpbd sph)
 set(SPLATSIM_COUPLER_SOLVERS_sdf_impulse mpm rigid)
 file(GLOB _coupler_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/couplers/*)
 set(SPLATSIM_COUPLER_NAMES)
@@ -63,7 +64,7 @@ foreach(_c ${SPLATSIM_COUPLER_NAMES})
   endif()
   message(STATUS "splatsim: coupler ${_c} (${SPLATSIM_COUPLER_SOLVERS_${_c}}): ${SPLATSIM_HAVE_COUPLER_${_c}}")
 endforeach()
-message(STATUS "splatsim: solvers: mpm ${SPLATSIM_WITH_MPM}, rigid ${SPLATSIM_WITH_RIGID}, xpbd ${SPLATSIM_WITH_XPBD}")
+message(STATUS "splatsim: solvers: mpm ${SPLATSIM_WITH_MPM}, rigid ${SPLATSIM_WITH_RIGID}, xpbd ${SPLATSIM_WITH_XPBD}, sph ${SPLATSIM_WITH_SPH}")
 
 # Tests and benches that need a solver or coupler this build left out are not built. Found by
 # the file's includes (solvers/<name>/..., couplers/<name>/...); a file that only runs scenes of

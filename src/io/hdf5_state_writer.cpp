@@ -145,6 +145,7 @@ void check_object(const ObjectState& obj, const std::string& path) {
   check_size(obj.x, 3, "x");
   check_size(obj.v, 3, "v");
   check_size(obj.F, 9, "F");
+  for (const ObjectState::Scalar& sc : obj.scalars) check_size(sc.values, 1, sc.name.c_str());
 }
 
 std::string xml_escape(const std::string& s) {
@@ -263,6 +264,9 @@ void Hdf5StateWriter::write_h5(const StateFrame& frame, const std::string& final
       if (!obj.triangles.empty())  // a surface (cloth): its triangles as particle indices
         write_dataset(group.get(), "triangles", {obj.triangles.size() / 3, 3}, H5T_STD_I64LE, H5T_NATIVE_INT64,
                       obj.triangles.data(), nullptr, where);
+      for (const ObjectState::Scalar& sc : obj.scalars)
+        write_dataset(group.get(), sc.name.c_str(), {n}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, sc.values.data(),
+                      sc.unit.c_str(), where);
       if (!obj.body_names.empty()) {  // an articulation: which body each row is, and its joint state
         std::string names;
         for (const std::string& b : obj.body_names) names += (names.empty() ? "" : ",") + b;

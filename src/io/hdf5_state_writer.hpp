@@ -12,6 +12,7 @@
 //     connectivity  N int64 = 0..N-1: the XDMF Polyvertex cell list (ParaView's Xdmf3
 //                   readers make no cells, so draw nothing, without an explicit one)
 //     triangles     M x 3 int64, surface objects only (XPBD cloth): particle indices per triangle
+//     rho, p        N double (kg/m^3, Pa), SPH fluids only: density and pressure per particle
 // and then rewrites <out_dir>/state.xdmf: an XDMF 3 Temporal Collection with one
 // Grid per frame written so far (a Spatial Collection of one Polyvertex Uniform grid
 // per object with particles; v as a Vector and F as a Tensor node attribute),

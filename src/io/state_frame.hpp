@@ -19,6 +19,14 @@ struct ObjectState {
   std::vector<std::string> body_names;
   std::vector<double> qpos;  // rad / m, quaternions w x y z
   std::vector<double> qvel;  // rad/s / m/s
+  // Extra per-particle scalars (count values each), written as /objects/<name>/<name>, e.g. an
+  // SPH fluid's density rho and pressure p.
+  struct Scalar {
+    std::string name;
+    std::string unit;
+    std::vector<double> values;
+  };
+  std::vector<Scalar> scalars;
 };
 
 struct StateFrame {

@@ -13,6 +13,9 @@ const std::vector<NotBuiltSolver>& solvers_not_built() {
 #if !SPLATSIM_WITH_RIGID
     l.push_back({"rigid", "SPLATSIM_WITH_RIGID"});
 #endif
+#if !SPLATSIM_WITH_SPH
+    l.push_back({"sph", "SPLATSIM_WITH_SPH"});
+#endif
 #if !SPLATSIM_WITH_XPBD
     l.push_back({"xpbd", "SPLATSIM_WITH_XPBD"});
 #endif

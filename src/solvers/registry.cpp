@@ -16,6 +16,9 @@ const SolverRegistry& SolverRegistry::builtin() {
 #if SPLATSIM_WITH_RIGID
     register_rigid_solver(r);
 #endif
+#if SPLATSIM_WITH_SPH
+    register_sph_solver(r);
+#endif
 #if SPLATSIM_WITH_XPBD
     register_xpbd_solver(r);
 #endif

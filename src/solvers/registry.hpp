@@ -47,6 +47,7 @@ class SolverRegistry {
 // Defined next to each solver driver; called once by SolverRegistry::builtin().
 void register_mpm_solver(SolverRegistry& registry);
 void register_rigid_solver(SolverRegistry& registry);
+void register_sph_solver(SolverRegistry& registry);
 void register_xpbd_solver(SolverRegistry& registry);
 
 }  // namespace splatsim

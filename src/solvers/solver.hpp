@@ -14,6 +14,7 @@
 // Host-side interface: virtual calls happen once per stage, never inside kernels.
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/gaussian_cloud.hpp"
@@ -60,6 +61,8 @@ class Solver {
   virtual EnergyBudget energy() const = 0;
   // Things the user should know (printed as warnings before the run), e.g. skipped file elements.
   virtual std::vector<std::string> warnings() const { return {}; }
+  // What the run summary reports for this solver (name, value), e.g. solver iterations.
+  virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
 };
 
 }  // namespace splatsim

@@ -43,8 +43,15 @@ nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan
   j["precision"] = sizeof(Real) == 8 ? "double" : "float";
   j["plan"] = plan_json(scene, plan, &assets);
   j["solvers"] = nlohmann::json::array();
-  for (const auto& s : world.solvers())
-    j["solvers"].push_back({{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}});
+  for (const auto& s : world.solvers()) {
+    nlohmann::json js = {{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}};
+    const auto counters = s->counters();
+    if (!counters.empty()) {
+      js["counters"] = nlohmann::json::object();
+      for (const auto& [k, v] : counters) js["counters"][k] = v;
+    }
+    j["solvers"].push_back(js);
+  }
   j["couplers"] = nlohmann::json::array();
   // What ran: every coupler with its counters (nodes touched, impulse exchanged, ...).
   for (const auto& c : world.couplers()) {

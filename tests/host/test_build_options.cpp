@@ -91,7 +91,8 @@ TEST(BuildOptions, ParserNamesTheOptionOfASolverLeftOut) {
 
 TEST(BuildOptions, BuiltinRegistriesListWhatThisBuildLeftOut) {
   const auto& missing = SolverRegistry::builtin().not_built();
-  EXPECT_EQ(missing.size(), static_cast<size_t>(!SPLATSIM_WITH_MPM) + static_cast<size_t>(!SPLATSIM_WITH_RIGID));
+  EXPECT_EQ(missing.size(), static_cast<size_t>(!SPLATSIM_WITH_MPM) + static_cast<size_t>(!SPLATSIM_WITH_RIGID) +
+                                static_cast<size_t>(!SPLATSIM_WITH_SPH));
   EXPECT_EQ(SolverRegistry::builtin().find("mpm") != nullptr, bool(SPLATSIM_WITH_MPM));
   EXPECT_EQ(SolverRegistry::builtin().not_built("mpm") != nullptr, !SPLATSIM_WITH_MPM);
   EXPECT_EQ(KeyRegistry::builtin().not_built("mpm") != nullptr, !SPLATSIM_WITH_MPM);

@@ -285,7 +285,9 @@ TEST(SceneErrors, UnknownTopLevelTable) {
   const SceneError e = bad_file("unknown_top_key");
   EXPECT_EQ(e.loc().line, 2);
   EXPECT_EQ(e.key(), "simulaton");
-  EXPECT_TRUE(has(e.what(), "unknown key (allowed: simulation, domain, mpm, rigid, output, splat, object, collider"));
+  // Solvers' tables ([mpm], [rigid], [sph], ...) come after the common ones, in registration order.
+  EXPECT_TRUE(has(e.what(), "unknown key (allowed: simulation, domain, mpm, rigid, "));
+  EXPECT_TRUE(has(e.what(), ", output, splat, object, collider"));
 }
 
 TEST(SceneErrors, UnknownKeyInSection) {
