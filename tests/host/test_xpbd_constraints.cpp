@@ -189,6 +189,22 @@ TEST(XpbdBending, DihedralGradientMatchesFiniteDifferencesAndSumsToZero) {
   EXPECT_NEAR(xpbd::DihedralBending::angle<double>(flat, nullptr, ok), 0, 1e-15);
 }
 
+TEST(XpbdBending, DeviceAtan2MatchesTheLibraryToRoundOff) {
+  double worst = 0;
+  unsigned state = 12345u;
+  auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return (state >> 8) / double(1u << 24) * 2 - 1;  // in [-1, 1)
+  };
+  for (int i = 0; i < 200000; ++i) {
+    const double y = next() * std::pow(10.0, 3 * next()), x = next() * std::pow(10.0, 3 * next());
+    worst = std::max(worst, std::fabs(xpbd::detail::atan2(y, x) - std::atan2(y, x)));
+  }
+  for (double y : {0.0, 1.0, -1.0})
+    for (double x : {0.0, 1.0, -1.0}) worst = std::max(worst, std::fabs(xpbd::detail::atan2(y, x) - std::atan2(y, x)));
+  EXPECT_LT(worst, 1e-15);
+}
+
 TEST(XpbdBending, CompliantBendingHoldsAFoldedPairAtRestAngle) {
   // Two triangles folded to 60 degrees: the rest angle is kept while a small push is undone.
   XpbdModel m;
@@ -203,7 +219,7 @@ TEST(XpbdBending, CompliantBendingHoldsAFoldedPairAtRestAngle) {
   bool ok = false;
   const double theta0 = xpbd::DihedralBending::angle<double>(p, nullptr, ok);
   EXPECT_NEAR(std::fabs(theta0), kPi / 3, 1e-12);
-  m.add_constraint("bending", {0, 1, 2, 3}, {theta0}, 0.0, 0);
+  m.add_constraint("bending", {0, 1, 2, 3}, {std::cos(theta0), std::sin(theta0)}, 0.0, 0);
   m.add_constraint("distance", {0, 2}, {std::sqrt(1.25)}, 0.0, 0);
   m.add_constraint("distance", {0, 3}, {std::sqrt(1.25)}, 0.0, 0);
   m.add_constraint("distance", {1, 2}, {std::sqrt(1.25)}, 0.0, 0);

@@ -155,7 +155,7 @@ int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, co
     bool ok = false;
     const double theta0 = xpbd::DihedralBending::angle<double>(p, nullptr, ok);
     if (!ok) continue;  // a degenerate pair of triangles has no angle to keep
-    model.add_constraint("bending", ids, {theta0}, prm.bending_compliance, obj);
+    model.add_constraint("bending", ids, {std::cos(theta0), std::sin(theta0)}, prm.bending_compliance, obj);
   }
   for (const ClothParams::Pin& pin : prm.pins) {
     int best = -1;
