@@ -10,6 +10,7 @@ struct Attachment {
   static constexpr const char* name = "attachment";
   static constexpr int arity = 1;
   static constexpr int num_params = 3;
+  static constexpr int rows = 1;  // one scalar constraint (one lambda)
   static constexpr bool strain_guard = false;
 
   template <class T>

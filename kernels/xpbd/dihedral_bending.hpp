@@ -16,6 +16,7 @@ struct DihedralBending {
   static constexpr const char* name = "bending";
   static constexpr int arity = 4;
   static constexpr int num_params = 2;  // cos theta0, sin theta0
+  static constexpr int rows = 1;  // one scalar constraint (one lambda)
   static constexpr bool strain_guard = false;
 
   // sin and cos of the signed dihedral angle, both times |nA| |nB| (atan2 needs no normalisation),

@@ -9,6 +9,7 @@ struct Distance {
   static constexpr const char* name = "distance";
   static constexpr int arity = 2;
   static constexpr int num_params = 1;
+  static constexpr int rows = 1;  // one scalar constraint (one lambda)
   static constexpr bool strain_guard = true;  // |C| / l0 is a strain the solver's guard watches
 
   // Returns C and writes its gradient with respect to each particle into g.

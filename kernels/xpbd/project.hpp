@@ -3,7 +3,8 @@
 //   dlambda = (-C(x) - alpha~ lambda) / (sum_i w_i |grad_i C|^2 + alpha~),  alpha~ = alpha / h^2,
 //   x_i += w_i grad_i C dlambda,  lambda += dlambda,
 // for any constraint type C that supplies evaluate(p, params, grad) -> C (distance.hpp,
-// dihedral_bending.hpp, attachment.hpp, ...). `accumulate` = false is plain PBD: lambda is taken
+// dihedral_bending.hpp, attachment.hpp, tet_volume.hpp), or two rows solved together
+// (evaluate_rows: neo_hookean.hpp). `accumulate` = false is plain PBD: lambda is taken
 // as zero at every projection, so alpha acts as a stiffness per iteration,
 // k = sum w |grad C|^2 / (sum w |grad C|^2 + alpha~), and the result depends on the iteration count.
 //
@@ -24,15 +25,49 @@ KOKKOS_INLINE_FUNCTION void gather(const XV& x, const IV& idx, const PV& params,
   for (int k = 0; k < C::num_params; ++k) prm[k] = params(c, k);
 }
 
-// dlambda of constraint c and its gradients (g); returns false when nothing moves.
-template <class C, class T, class WV, class IV>
-KOKKOS_INLINE_FUNCTION bool xpbd_step(const Vec3<T>* p, const T* prm, const WV& w, const IV& idx, int c, T alpha_tilde,
-                                      T lambda, Vec3<T>* g, T& dlambda) {
-  const T value = C::evaluate(p, prm, g);
-  T den = alpha_tilde;
-  for (int k = 0; k < C::arity; ++k) den += w(idx(c, k)) * dot(g[k], g[k]);
-  if (!(den > T(0))) return false;
-  dlambda = (-value - alpha_tilde * lambda) / den;
+// The XPBD corrections dx[k] (already times w_k) of constraint c, and its lambdas updated.
+// C::rows == 1: evaluate(p, params, grad) -> C; C::rows == 2: evaluate_rows(p, params, C[2],
+// grad[2][arity]), both rows solved together (the 2 x 2 system of the linearised constraints).
+// Returns false when nothing moves.
+template <class C, class T, class XV, class WV, class IV, class PV, class CV, class LV>
+KOKKOS_INLINE_FUNCTION bool corrections(const XV& x, const WV& w, const IV& idx, const PV& params, const CV& compliance,
+                                        const LV& lambda, int c, T inv_h2, bool accumulate, Vec3<T>* dx) {
+  Vec3<T> p[C::arity];
+  T prm[C::num_params];
+  gather<C, T>(x, idx, params, c, p, prm);
+  T wi[C::arity];
+  for (int k = 0; k < C::arity; ++k) wi[k] = w(idx(c, k));
+  if constexpr (C::rows == 1) {
+    Vec3<T> g[C::arity];
+    const T value = C::evaluate(p, prm, g);
+    const T at = compliance(c, 0) * inv_h2;
+    const T lam = accumulate ? lambda(c, 0) : T(0);
+    T den = at;
+    for (int k = 0; k < C::arity; ++k) den += wi[k] * dot(g[k], g[k]);
+    if (!(den > T(0))) return false;
+    const T dl = (-value - at * lam) / den;
+    lambda(c, 0) = lam + dl;
+    for (int k = 0; k < C::arity; ++k) dx[k] = (wi[k] * dl) * g[k];
+  } else {
+    Vec3<T> g[2][C::arity];
+    T value[2];
+    C::evaluate_rows(p, prm, value, g);
+    const T at0 = compliance(c, 0) * inv_h2, at1 = compliance(c, 1) * inv_h2;
+    const T l0 = accumulate ? lambda(c, 0) : T(0), l1 = accumulate ? lambda(c, 1) : T(0);
+    T a00 = at0, a11 = at1, a01 = T(0);
+    for (int k = 0; k < C::arity; ++k) {
+      a00 += wi[k] * dot(g[0][k], g[0][k]);
+      a11 += wi[k] * dot(g[1][k], g[1][k]);
+      a01 += wi[k] * dot(g[0][k], g[1][k]);
+    }
+    const T b0 = -value[0] - at0 * l0, b1 = -value[1] - at1 * l1;
+    const T det = a00 * a11 - a01 * a01;
+    if (!(det > T(1e-300)) || !(a00 > T(0))) return false;
+    const T d0 = (b0 * a11 - a01 * b1) / det, d1 = (a00 * b1 - a01 * b0) / det;
+    lambda(c, 0) = l0 + d0;
+    lambda(c, 1) = l1 + d1;
+    for (int k = 0; k < C::arity; ++k) dx[k] = wi[k] * (d0 * g[0][k] + d1 * g[1][k]);
+  }
   return true;
 }
 
@@ -48,26 +83,19 @@ void project_colour(const Exec& exec, const ConstraintSet<C, T, Device>& set, co
   const auto lambda = set.lambda;
   Kokkos::parallel_for(
       "splatsim::xpbd::project_colour", Kokkos::RangePolicy<Exec>(exec, begin, end), KOKKOS_LAMBDA(const int c) {
-        Vec3<T> p[C::arity], g[C::arity];
-        T prm[C::num_params];
-        gather<C, T>(x, idx, params, c, p, prm);
-        const T alpha_tilde = compliance(c) * inv_h2;
-        const T lam = accumulate ? lambda(c) : T(0);
-        T dl = T(0);
-        if (!xpbd_step<C, T>(p, prm, w, idx, c, alpha_tilde, lam, g, dl)) return;
-        lambda(c) = lam + dl;
+        Vec3<T> dx[C::arity];
+        if (!corrections<C, T>(x, w, idx, params, compliance, lambda, c, inv_h2, accumulate, dx)) return;
         for (int k = 0; k < C::arity; ++k) {
           const int i = idx(c, k);
           if (!(w(i) > T(0))) continue;  // kinematic: never written (colours may share such particles)
-          const T s = w(i) * dl;
-          for (int a = 0; a < 3; ++a) x(i, a) += s * g[k][a];
+          for (int a = 0; a < 3; ++a) x(i, a) += dx[k][a];
         }
       });
 }
 
 template <class C, class Exec, class T, class Device>
 void project_jacobi(const Exec& exec, const ConstraintSet<C, T, Device>& set, const Particles<T, Device>& part,
-                    const Kokkos::View<T* [3], Device>& dx, T inv_h2, bool accumulate) {
+                    const Kokkos::View<T* [3], Device>& dxsum, T inv_h2, bool accumulate) {
   if (set.size() == 0) return;
   const auto x = part.x;
   const auto w = part.w;
@@ -77,18 +105,12 @@ void project_jacobi(const Exec& exec, const ConstraintSet<C, T, Device>& set, co
   const auto lambda = set.lambda;
   Kokkos::parallel_for(
       "splatsim::xpbd::project_jacobi", Kokkos::RangePolicy<Exec>(exec, 0, set.size()), KOKKOS_LAMBDA(const int c) {
-        Vec3<T> p[C::arity], g[C::arity];
-        T prm[C::num_params];
-        gather<C, T>(x, idx, params, c, p, prm);
-        const T alpha_tilde = compliance(c) * inv_h2;
-        const T lam = accumulate ? lambda(c) : T(0);
-        T dl = T(0);
-        if (!xpbd_step<C, T>(p, prm, w, idx, c, alpha_tilde, lam, g, dl)) return;
-        lambda(c) = lam + dl;
+        Vec3<T> dx[C::arity];
+        if (!corrections<C, T>(x, w, idx, params, compliance, lambda, c, inv_h2, accumulate, dx)) return;
         for (int k = 0; k < C::arity; ++k) {
           const int i = idx(c, k);
-          const T s = w(i) * dl;
-          for (int a = 0; a < 3; ++a) Kokkos::atomic_add(&dx(i, a), s * g[k][a]);
+          if (!(w(i) > T(0))) continue;
+          for (int a = 0; a < 3; ++a) Kokkos::atomic_add(&dxsum(i, a), dx[k][a]);
         }
       });
 }

@@ -17,13 +17,13 @@ struct Particles {
   int size() const { return static_cast<int>(x.extent(0)); }
 };
 
-// The constraints of one type C (C::arity particles, C::num_params rest values each).
+// The constraints of one type C (C::arity particles, C::num_params rest values, C::rows scalar rows each).
 template <class C, class T, class Device>
 struct ConstraintSet {
   Kokkos::View<int* [C::arity], Device> idx;        // particle indices
   Kokkos::View<T* [C::num_params], Device> params;  // rest values (C's units)
-  Kokkos::View<T*, Device> compliance;              // alpha, C's units^2 / J
-  Kokkos::View<T*, Device> lambda;                  // Lagrange multiplier, accumulated over a substep
+  Kokkos::View<T* [C::rows], Device> compliance;    // alpha per row, C's units^2 / J
+  Kokkos::View<T* [C::rows], Device> lambda;        // Lagrange multipliers, accumulated over a substep
   int size() const { return static_cast<int>(idx.extent(0)); }
 };
 

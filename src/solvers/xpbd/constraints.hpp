@@ -7,6 +7,8 @@
 #include "kernels/xpbd/attachment.hpp"
 #include "kernels/xpbd/dihedral_bending.hpp"
 #include "kernels/xpbd/distance.hpp"
+#include "kernels/xpbd/neo_hookean.hpp"
+#include "kernels/xpbd/tet_volume.hpp"
 
 namespace splatsim {
 
@@ -18,7 +20,9 @@ struct XpbdConstraintList {
 using XpbdConstraints = XpbdConstraintList<
     xpbd::Distance,         // stretch: triangle edges of cloth
     xpbd::DihedralBending,  // bending: two triangles sharing an edge
-    xpbd::Attachment>;      // compliant pins
+    xpbd::Attachment,       // compliant pins
+    xpbd::TetVolume,        // soft bodies: volume of a tetrahedron
+    xpbd::NeoHookean>;      // soft bodies: stable Neo-Hookean (deviatoric + hydrostatic rows)
 
 template <class... Cs, class Fn>
 void for_each_constraint_type(XpbdConstraintList<Cs...>, Fn&& f) {

@@ -52,36 +52,64 @@ void parse_grid(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
   x.rotation_deg = t.vec3("rotation").value_or(x.rotation_deg);
 }
 
+void parse_soft_body(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
+  for (const char* k : {"stretch_compliance", "bending_compliance", "pin"})
+    if (t.has(k)) t.fail(k, "only allowed for kind = \"cloth\"");
+  const std::string shape = t.required_string("shape");
+  t.check(shape == "box", "shape", "must be \"box\" for kind = \"soft_body\" (a lattice of tetrahedra), got \"" + shape + "\"");
+  for (const char* k : {"file", "scale", "rotation"})
+    if (t.has(k)) t.fail(k, "not allowed for a soft-body box (box takes: center, size, resolution)");
+  o.shape.kind = ShapeKind::Box;
+  o.shape.center = t.required_vec3("center");
+  o.shape.size = t.required_vec3("size");
+  for (double e : o.shape.size) t.check(e > 0, "size", "every edge must be > 0, got " + fmt_number(e));
+  const Vec3d r = t.required_vec3("resolution");
+  for (int a = 0; a < 3; ++a) {
+    t.check(r[a] == std::floor(r[a]) && r[a] >= 2 && r[a] <= 512, "resolution", "must be whole numbers of particles in [2, 512]");
+    x.resolution[a] = static_cast<int>(r[a]);
+  }
+  x.density = positive(t, "density", t.number("density", 1000));
+  x.youngs_modulus = positive(t, "youngs_modulus", t.number("youngs_modulus", x.youngs_modulus));
+  x.poisson_ratio = t.number("poisson_ratio", x.poisson_ratio);
+  t.check(x.poisson_ratio >= 0 && x.poisson_ratio <= 0.5, "poisson_ratio", "must be in [0, 0.5], got " + fmt_number(x.poisson_ratio));
+}
+
 Params parse_xpbd_object(const SceneTable& t, ObjectSpec& o, const KeyRegistry&) {
   XpbdObjectSpec x;
-  if (t.choice("kind", {"cloth"})) x.kind = "cloth";  // the only kind so far
-  t.check(!t.has("select"), "select", "not allowed for xpbd objects (cloth comes from shape = \"grid\" or \"mesh\")");
+  if (auto k = t.choice("kind", {"cloth", "soft_body"})) x.kind = *k == 0 ? "cloth" : "soft_body";
+  t.check(!t.has("select"), "select", "not allowed for xpbd objects (they come from shape = \"grid\", \"mesh\" or \"box\")");
   t.required("shape");
-  const std::string shape = t.required_string("shape");
-  if (shape == "grid") {
-    parse_grid(t, x, o);
+  if (x.kind == "soft_body") {
+    parse_soft_body(t, x, o);
   } else {
-    t.check(shape == "mesh", "shape", "must be one of \"grid\", \"mesh\" for xpbd cloth, got \"" + shape + "\"");
-    t.check(!t.has("resolution"), "resolution", "only allowed for shape = \"grid\"");
-    parse_object_shape(t, o.shape);
+    for (const char* k : {"youngs_modulus", "poisson_ratio"})
+      if (t.has(k)) t.fail(k, "only allowed for kind = \"soft_body\"");
+    const std::string shape = t.required_string("shape");
+    if (shape == "grid") {
+      parse_grid(t, x, o);
+    } else {
+      t.check(shape == "mesh", "shape", "must be one of \"grid\", \"mesh\" for xpbd cloth, got \"" + shape + "\"");
+      t.check(!t.has("resolution"), "resolution", "only allowed for shape = \"grid\"");
+      parse_object_shape(t, o.shape);
+    }
+    x.density = positive(t, "density", t.number("density", x.density));
+    x.stretch_compliance = t.number("stretch_compliance", x.stretch_compliance);
+    t.check(x.stretch_compliance >= 0, "stretch_compliance", "must be >= 0 m/N, got " + fmt_number(x.stretch_compliance));
+    x.bending_compliance = t.number("bending_compliance", x.bending_compliance);
+    t.check(x.bending_compliance >= 0, "bending_compliance", "must be >= 0 1/(N m), got " + fmt_number(x.bending_compliance));
+    for (const SceneTable& p : t.tables("pin", "[[object.pin]]")) {
+      p.allow_only({"point", "compliance"});
+      XpbdPin pin;
+      pin.loc = p.loc();
+      pin.point = p.required_vec3("point");
+      pin.compliance = p.number("compliance", 0);
+      p.check(pin.compliance >= 0, "compliance", "must be >= 0 m/N, got " + fmt_number(pin.compliance));
+      x.pins.push_back(pin);
+    }
   }
   o.velocity = t.vec3("velocity").value_or(o.velocity);
   parse_object_color(t, o);
-  x.density = positive(t, "density", t.number("density", x.density));
-  x.stretch_compliance = t.number("stretch_compliance", x.stretch_compliance);
-  t.check(x.stretch_compliance >= 0, "stretch_compliance", "must be >= 0 m/N, got " + fmt_number(x.stretch_compliance));
-  x.bending_compliance = t.number("bending_compliance", x.bending_compliance);
-  t.check(x.bending_compliance >= 0, "bending_compliance", "must be >= 0 1/(N m), got " + fmt_number(x.bending_compliance));
   x.thickness = positive(t, "thickness", t.number("thickness", x.thickness));
-  for (const SceneTable& p : t.tables("pin", "[[object.pin]]")) {
-    p.allow_only({"point", "compliance"});
-    XpbdPin pin;
-    pin.loc = p.loc();
-    pin.point = p.required_vec3("point");
-    pin.compliance = p.number("compliance", 0);
-    p.check(pin.compliance >= 0, "compliance", "must be >= 0 m/N, got " + fmt_number(pin.compliance));
-    x.pins.push_back(pin);
-  }
   return Params::of(x);
 }
 
@@ -111,7 +139,8 @@ void register_xpbd_keys(KeyRegistry& keys) {
                   parse_xpbd_table});
   ObjectKeys o;
   o.solver = "xpbd";
-  o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "thickness", "pin"};
+  o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "youngs_modulus",
+                "poisson_ratio", "thickness", "pin"};
   o.keys = {"name", "solver", "shape", "center", "size", "file", "scale", "rotation", "velocity", "color", "opacity"};
   o.keys.insert(o.keys.end(), o.own_keys.begin(), o.own_keys.end());
   o.doc_section = "XPBD objects";

@@ -27,12 +27,14 @@ struct XpbdPin {
 
 // What a `solver = "xpbd"` object adds to the common keys.
 struct XpbdObjectSpec {
-  std::string kind = "cloth";
-  bool grid = false;            // shape = "grid": generated; else shape = "mesh" (o.shape)
+  std::string kind = "cloth";   // "cloth" | "soft_body"
+  bool grid = false;            // cloth: shape = "grid" (generated); else shape = "mesh" (o.shape). Soft bodies: shape = "box" (o.shape)
   Vec3d size{1, 1, 0};          // grid: edge lengths along x, y, z (exactly one 0: the grid's normal axis), m
-  int resolution[3] = {2, 2, 1};  // grid: particles along x, y, z (1 along the normal axis)
+  int resolution[3] = {2, 2, 1};  // grid: particles along x, y, z (1 along the normal axis); soft box: lattice particles per axis
   Vec3d rotation_deg{0, 0, 0};  // grid: extrinsic x-y-z Euler angles about `center`, degrees
-  double density = 0.1;         // areal density, kg/m^2
+  double density = 0.1;         // cloth: areal density, kg/m^2; soft bodies: kg/m^3 (default 1000)
+  double youngs_modulus = 1e5;  // soft bodies, Pa
+  double poisson_ratio = 0.3;   // soft bodies, [0, 0.5]; 0.5: incompressible
   double stretch_compliance = 0;     // m/N (distance constraints on the triangle edges)
   double bending_compliance = 1;     // rad^2/J = 1/(N m) (dihedral angle of two triangles sharing an edge)
   double thickness = 0.005;     // m, distance kept from walls and colliders

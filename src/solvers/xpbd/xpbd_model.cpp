@@ -19,6 +19,7 @@ XpbdModel::XpbdModel() {
     s.name = C::name;
     s.arity = C::arity;
     s.num_params = C::num_params;
+    s.rows = C::rows;
     constraints.push_back(std::move(s));
   });
 }
@@ -42,7 +43,14 @@ const XpbdHostConstraints& XpbdModel::set(const std::string& type) const {
 
 void XpbdModel::add_constraint(const std::string& type, const std::vector<int>& particles,
                                const std::vector<double>& params, double compliance, int object) {
+  add_constraint(type, particles, params, std::vector<double>{compliance}, object);
+}
+
+void XpbdModel::add_constraint(const std::string& type, const std::vector<int>& particles,
+                               const std::vector<double>& params, const std::vector<double>& compliances, int object) {
   XpbdHostConstraints& s = set(type);
+  if (static_cast<int>(compliances.size()) != s.rows)
+    throw std::logic_error("xpbd: a " + type + " constraint has " + std::to_string(s.rows) + " rows (compliances)");
   if (static_cast<int>(particles.size()) != s.arity || static_cast<int>(params.size()) != s.num_params)
     throw std::logic_error("xpbd: a " + type + " constraint takes " + std::to_string(s.arity) + " particles and " +
                            std::to_string(s.num_params) + " rest values");
@@ -50,7 +58,7 @@ void XpbdModel::add_constraint(const std::string& type, const std::vector<int>& 
     if (p < 0 || p >= particle_count()) throw std::logic_error("xpbd: constraint particle out of range");
   s.idx.insert(s.idx.end(), particles.begin(), particles.end());
   s.params.insert(s.params.end(), params.begin(), params.end());
-  s.compliance.push_back(compliance);
+  s.compliance.insert(s.compliance.end(), compliances.begin(), compliances.end());
   s.object.push_back(object);
   s.colour_start.clear();
 }
@@ -179,6 +187,102 @@ int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, co
   return obj;
 }
 
+int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                  const SoftBodyParams& prm, const Vec3d& color, double opacity) {
+  const int obj = static_cast<int>(model.objects.size());
+  XpbdObject o;
+  o.name = name;
+  o.kind = "soft_body";
+  o.begin = model.particle_count();
+  o.tri_begin = static_cast<int>(model.triangles.size());
+  o.tet_begin = static_cast<int>(model.tets.size());
+  o.color = color;
+  o.opacity = opacity;
+  auto id = [&](int i, int j, int k) { return o.begin + (i * res[1] + j) * res[2] + k; };
+  std::vector<Vec3d> pos;
+  for (int i = 0; i < res[0]; ++i)
+    for (int j = 0; j < res[1]; ++j)
+      for (int k = 0; k < res[2]; ++k) {
+        const int ijk[3] = {i, j, k};
+        Vec3d p{};
+        for (int a = 0; a < 3; ++a) p[a] = center[a] + size[a] * (double(ijk[a]) / (res[a] - 1) - 0.5);
+        pos.push_back(p);
+      }
+  // Kuhn subdivision: one tet per path from corner (0,0,0) to (1,1,1) along the axes.
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  std::vector<double> mass(pos.size(), 0.0);
+  auto P = [&](int g) { return pos[size_t(g - o.begin)]; };
+  auto volume = [&](const std::array<int, 4>& t) {
+    const Vec3d a = P(t[0]), b = P(t[1]), c = P(t[2]), d = P(t[3]);
+    const Vec3d e1{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2{c[0] - a[0], c[1] - a[1], c[2] - a[2]},
+        e3{d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+    const Vec3d x = cross3(e2, e3);
+    return (e1[0] * x[0] + e1[1] * x[1] + e1[2] * x[2]) / 6;
+  };
+  for (int i = 0; i + 1 < res[0]; ++i)
+    for (int j = 0; j + 1 < res[1]; ++j)
+      for (int k = 0; k + 1 < res[2]; ++k)
+        for (const auto& pm : perms) {
+          int c[3] = {i, j, k};
+          std::array<int, 4> t{};
+          t[0] = id(c[0], c[1], c[2]);
+          for (int s = 0; s < 3; ++s) {
+            ++c[pm[s]];
+            t[size_t(s + 1)] = id(c[0], c[1], c[2]);
+          }
+          if (volume(t) < 0) std::swap(t[2], t[3]);
+          model.tets.push_back(t);
+          const double v = volume(t);
+          for (int q : t) mass[size_t(q - o.begin)] += prm.density * v / 4;
+        }
+  for (size_t q = 0; q < pos.size(); ++q) model.add_particle(pos[q], prm.velocity, mass[q], prm.thickness);
+  const double E = prm.youngs_modulus, nu = prm.poisson_ratio;
+  const double mu = E / (2 * (1 + nu));
+  const bool incompressible = nu >= 0.5;
+  const double lambda = incompressible ? 0 : E * nu / ((1 + nu) * (1 - 2 * nu));
+  // Boundary faces: a face of one tet only, wound with its normal away from the tet's fourth vertex.
+  std::map<std::array<int, 3>, std::pair<int, std::array<int, 3>>> faces;
+  for (int t = o.tet_begin; t < static_cast<int>(model.tets.size()); ++t) {
+    const std::array<int, 4>& q = model.tets[size_t(t)];
+    const double v0 = volume(q);
+    // Dm = [x1 - x0, x2 - x0, x3 - x0] (columns) and its inverse, row-major.
+    double Dm[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) Dm[a][c] = P(q[size_t(c + 1)])[a] - P(q[0])[a];
+    const double det = 6 * v0;
+    double inv[9];
+    inv[0] = (Dm[1][1] * Dm[2][2] - Dm[1][2] * Dm[2][1]) / det;
+    inv[1] = (Dm[0][2] * Dm[2][1] - Dm[0][1] * Dm[2][2]) / det;
+    inv[2] = (Dm[0][1] * Dm[1][2] - Dm[0][2] * Dm[1][1]) / det;
+    inv[3] = (Dm[1][2] * Dm[2][0] - Dm[1][0] * Dm[2][2]) / det;
+    inv[4] = (Dm[0][0] * Dm[2][2] - Dm[0][2] * Dm[2][0]) / det;
+    inv[5] = (Dm[0][2] * Dm[1][0] - Dm[0][0] * Dm[1][2]) / det;
+    inv[6] = (Dm[1][0] * Dm[2][1] - Dm[1][1] * Dm[2][0]) / det;
+    inv[7] = (Dm[0][1] * Dm[2][0] - Dm[0][0] * Dm[2][1]) / det;
+    inv[8] = (Dm[0][0] * Dm[1][1] - Dm[0][1] * Dm[1][0]) / det;
+    const std::vector<int> ids(q.begin(), q.end());
+    std::vector<double> prm(inv, inv + 9);
+    prm.push_back(incompressible ? 1.0 : 1 + mu / lambda);  // gamma
+    model.add_constraint("neo_hookean", ids, prm, {1 / (mu * v0), incompressible ? 0.0 : 1 / (lambda * v0)}, obj);
+    const int fidx[4][3] = {{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}};  // outward for a positive tet
+    for (const auto& f : fidx) {
+      std::array<int, 3> w = {q[size_t(f[0])], q[size_t(f[1])], q[size_t(f[2])]};
+      std::array<int, 3> key = w;
+      std::sort(key.begin(), key.end());
+      auto it = faces.find(key);
+      if (it == faces.end()) faces.emplace(key, std::make_pair(1, w));
+      else ++it->second.first;
+    }
+  }
+  for (const auto& [key, f] : faces)
+    if (f.first == 1) model.triangles.push_back(f.second);
+  o.end = model.particle_count();
+  o.tri_end = static_cast<int>(model.triangles.size());
+  o.tet_end = static_cast<int>(model.tets.size());
+  model.objects.push_back(o);
+  return obj;
+}
+
 void colour_constraints(XpbdModel& model) {
   const size_t np = model.x.size();
   for (XpbdHostConstraints& s : model.constraints) {
@@ -219,7 +323,7 @@ void colour_constraints(XpbdModel& model) {
       const int c = order[size_t(k)];
       for (int j = 0; j < ar; ++j) out.idx[size_t(k * ar + j)] = s.idx[size_t(c * ar + j)];
       for (int j = 0; j < s.num_params; ++j) out.params[size_t(k * s.num_params + j)] = s.params[size_t(c * s.num_params + j)];
-      out.compliance[size_t(k)] = s.compliance[size_t(c)];
+      for (int j = 0; j < s.rows; ++j) out.compliance[size_t(k * s.rows + j)] = s.compliance[size_t(c * s.rows + j)];
       out.object[size_t(k)] = s.object[size_t(c)];
     }
     out.colour_start.assign(size_t(colours) + 1, 0);

@@ -13,18 +13,19 @@ namespace splatsim {
 
 struct XpbdHostConstraints {
   std::string name;  // the type's name ("distance", ...)
-  int arity = 0, num_params = 0;
+  int arity = 0, num_params = 0, rows = 1;
   std::vector<int> idx;            // size() * arity particle indices
   std::vector<double> params;      // size() * num_params rest values
-  std::vector<double> compliance;  // alpha per constraint
+  std::vector<double> compliance;  // size() * rows: alpha per constraint row
   std::vector<int> object;         // owning object per constraint
   std::vector<int> colour_start;   // after colour(): constraints of colour k are [start[k], start[k+1])
-  int size() const { return static_cast<int>(compliance.size()); }
+  int size() const { return static_cast<int>(object.size()); }
 };
 
 struct XpbdObject {
   std::string name;
-  std::string kind = "cloth";
+  std::string kind = "cloth";  // "cloth" | "soft_body"
+  int tet_begin = 0, tet_end = 0;  // soft bodies: their tets in XpbdModel::tets
   int begin = 0, end = 0;          // particle range
   int tri_begin = 0, tri_end = 0;  // triangle range
   Vec3d color{0.8, 0.8, 0.8};
@@ -36,7 +37,8 @@ struct XpbdModel {
   std::vector<double> inv_mass;   // 1/kg, 0: kinematic
   std::vector<double> radius;     // m
   std::vector<XpbdHostConstraints> constraints;  // one per type of XpbdConstraints
-  std::vector<std::array<int, 3>> triangles;      // global particle indices
+  std::vector<std::array<int, 3>> triangles;      // global particle indices (cloth; soft bodies' surfaces)
+  std::vector<std::array<int, 4>> tets;           // soft bodies, positively oriented
   std::vector<XpbdObject> objects;
 
   XpbdModel();  // one empty set per constraint type
@@ -44,6 +46,9 @@ struct XpbdModel {
   // Appends a constraint of the type named `type` (throws std::logic_error for an unknown type or wrong sizes).
   void add_constraint(const std::string& type, const std::vector<int>& particles, const std::vector<double>& params,
                       double compliance, int object);
+  // A constraint of several rows (e.g. neo_hookean): one compliance per row.
+  void add_constraint(const std::string& type, const std::vector<int>& particles, const std::vector<double>& params,
+                      const std::vector<double>& compliances, int object);
   XpbdHostConstraints& set(const std::string& type);
   const XpbdHostConstraints& set(const std::string& type) const;
   int particle_count() const { return static_cast<int>(x.size()); }
@@ -73,6 +78,24 @@ struct ClothParams {
 // kinematic at the point, or an attachment constraint). Returns the object's index.
 int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, const ClothParams& params,
               const Vec3d& color, double opacity);
+
+struct SoftBodyParams {
+  double density = 1000;          // kg/m^3
+  double youngs_modulus = 1e5;    // Pa
+  double poisson_ratio = 0.3;     // in [0, 0.5]; 0.5: incompressible (hydrostatic row with alpha = 0)
+  double thickness = 0.005;       // m
+  Vec3d velocity{0, 0, 0};        // m/s
+};
+
+// Adds a soft body: a lattice of res[a] >= 2 particles along each axis filling the box (center,
+// size), six tetrahedra per cell (Kuhn subdivision, conforming), a particle's mass a quarter of each
+// adjacent tet's volume times density; per tet the stable Neo-Hookean deviatoric row
+// (alpha = 1 / (mu V0)) and hydrostatic row (alpha = 1 / (lambda V0), gamma = 1 + mu / lambda)
+// (one two-row neo_hookean constraint, solved together); for poisson_ratio = 0.5 the hydrostatic row has
+// alpha = 0 and gamma = 1 (incompressible: det F = 1).
+// The boundary faces become the object's triangles (export). Returns the object's index.
+int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                  const SoftBodyParams& params, const Vec3d& color, double opacity);
 
 // Greedy graph colouring of every constraint set (constraints sharing a particle get different
 // colours), then a stable sort by colour; fills colour_start. Deterministic.

@@ -40,7 +40,7 @@ xpbd::ConstraintSet<C, Real, Device> upload(const XpbdHostConstraints& h) {
   for (int c = 0; c < n; ++c) {
     for (int k = 0; k < C::arity; ++k) hi(c, k) = h.idx[size_t(c * C::arity + k)];
     for (int k = 0; k < C::num_params; ++k) hp(c, k) = Real(h.params[size_t(c * C::num_params + k)]);
-    hc(c) = Real(h.compliance[size_t(c)]);
+    for (int r = 0; r < C::rows; ++r) hc(c, r) = Real(h.compliance[size_t(c * C::rows + r)]);
   }
   Kokkos::deep_copy(s.idx, hi);
   Kokkos::deep_copy(s.params, hp);
@@ -141,7 +141,7 @@ void XpbdSolver::setup(XpbdModel model) {
 std::size_t XpbdSolver::device_bytes() const {
   std::size_t b = static_cast<std::size_t>(particles_.size()) * (11 * sizeof(Real));
   for (const XpbdHostConstraints& s : model_.constraints)
-    b += static_cast<std::size_t>(s.size()) * (s.arity * sizeof(int) + (s.num_params + 2) * sizeof(Real));
+    b += static_cast<std::size_t>(s.size()) * (s.arity * sizeof(int) + (s.num_params + 2 * s.rows) * sizeof(Real));
   b += jacobi_dx_.span() * sizeof(Real) + jacobi_inv_count_.span() * sizeof(Real) + triangles_.span() * sizeof(int);
   return b;
 }
@@ -312,15 +312,24 @@ EnergyBudget XpbdSolver::energy() const {
     using C = decltype(c);
     const XpbdHostConstraints& s = model_.constraints[size_t(constraint_index<C>(XpbdConstraints{}))];
     for (int k = 0; k < s.size(); ++k) {
-      const double alpha = s.compliance[size_t(k)];
-      if (!(alpha > 0)) continue;
-      Vec3<double> p[C::arity], g[C::arity];
+      Vec3<double> p[C::arity];
       for (int j = 0; j < C::arity; ++j) {
         const Vec3d& q = x[size_t(s.idx[size_t(k * C::arity + j)])];
         p[j] = vec3<double>(q[0], q[1], q[2]);
       }
-      const double value = C::template evaluate<double>(p, &s.params[size_t(k * C::num_params)], g);
-      e.elastic += value * value / (2 * alpha);
+      double value[2] = {0, 0};
+      const double* prm = &s.params[size_t(k * C::num_params)];
+      if constexpr (C::rows == 1) {
+        Vec3<double> g[C::arity];
+        value[0] = C::template evaluate<double>(p, prm, g);
+      } else {
+        Vec3<double> g[2][C::arity];
+        C::template evaluate_rows<double>(p, prm, value, g);
+      }
+      for (int r = 0; r < C::rows; ++r) {
+        const double alpha = s.compliance[size_t(k * C::rows + r)];
+        if (alpha > 0) e.elastic += value[r] * value[r] / (2 * alpha);  // stable Neo-Hookean: up to a constant
+      }
     }
   });
   return e;
@@ -344,14 +353,25 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
   for (int id : objects) {
     const ObjectSpec& o = scene.objects[size_t(id)];
     const XpbdObjectSpec& spec = xpbd_spec(o);
+    const std::string key = "object[" + std::to_string(id) + "]";
+    const Aabb dom{scene.domain.min, scene.domain.max};
+    if (spec.kind == "soft_body") {
+      if (!dom.contains(o.shape.bounds())) throw SceneError(o.loc, key + ".center", "the soft body is not inside the domain");
+      SoftBodyParams p;
+      p.density = spec.density;
+      p.youngs_modulus = spec.youngs_modulus;
+      p.poisson_ratio = spec.poisson_ratio;
+      p.thickness = spec.thickness;
+      p.velocity = o.velocity;
+      add_soft_body(model, o.name, o.shape.center, o.shape.size, spec.resolution, p, o.color, o.opacity);
+      continue;
+    }
     TriMesh mesh;
     if (spec.grid) {
       mesh = make_grid_mesh(o.shape.center, spec.size, spec.resolution, spec.rotation_deg);
     } else {
       mesh = assets.object_meshes.at(size_t(id))->mesh;
     }
-    const std::string key = "object[" + std::to_string(id) + "]";
-    const Aabb dom{scene.domain.min, scene.domain.max};
     if (!dom.contains(mesh_bounds(mesh)))
       throw SceneError(o.loc, key + ".center", "the cloth is not inside the domain");
     ClothParams p;
@@ -369,7 +389,7 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
 void register_xpbd_solver(SolverRegistry& registry) {
   SolverInfo info;
   info.name = "xpbd";
-  info.description = "XPBD cloth: distance, dihedral bending and pins, small steps (SPEC 5.3)";
+  info.description = "XPBD cloth (distance, dihedral bending, pins) and Neo-Hookean tet soft bodies, small steps (SPEC 5.3)";
   info.effects = xpbd_effects;
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
     return std::make_unique<XpbdSolver>(scene, assets, build_xpbd_model(scene, assets, objects));
