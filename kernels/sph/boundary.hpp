@@ -36,11 +36,12 @@ struct BoundaryTable {
 };
 
 // Psi and grad Psi of the six domain walls of [lo, hi] (overwrites p.psi, p.gpsi). Where walls
-// meet, the solid fractions combine as 1 - Psi = prod_axes (1 - Psi_axis), so an edge or corner
-// region is not counted twice.
+// meet, the axes' fractions P_a combine by inclusion-exclusion with the overlap factors k2, k3
+// (src/solvers/sph/sph_setup.hpp): Psi = sum P_a - k2 sum_{a<b} P_a P_b + k3 P_0 P_1 P_2, so an
+// edge or corner region is not counted twice.
 template <class Exec, class T, class Device>
 void wall_boundary(const Exec& exec, const Particles<T, Device>& p, const BoundaryTable<T, Device>& table,
-                   const T lo[3], const T hi[3]) {
+                   const T lo[3], const T hi[3], T k2, T k3) {
   const auto x = p.x;
   const auto psi = p.psi;
   const auto gpsi = p.gpsi;
@@ -48,18 +49,19 @@ void wall_boundary(const Exec& exec, const Particles<T, Device>& p, const Bounda
   Kokkos::parallel_for(
       "splatsim::sph::wall_boundary", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
         const T lo_[3] = {l0, l1, l2}, hi_[3] = {h0, h1, h2};
-        T f[3], df[3];  // fluid fraction left by each axis' walls, and its derivative along the axis
+        T P[3], dP[3];  // each axis' walls: fraction, and its derivative along the axis
         for (int c = 0; c < 3; ++c) {
           T ps, a, ps2, a2;
           table.eval(x(i, c) - lo_[c], ps, a);    // low wall, normal +e_c: dPsi/dx = -a
           table.eval(hi_[c] - x(i, c), ps2, a2);  // high wall, normal -e_c: dPsi/dx = +a2
-          f[c] = T(1) - ps - ps2;
-          df[c] = a - a2;
+          P[c] = ps + ps2;
+          dP[c] = a2 - a;
         }
-        psi(i) = T(1) - f[0] * f[1] * f[2];
-        gpsi(i, 0) = -df[0] * f[1] * f[2];
-        gpsi(i, 1) = -f[0] * df[1] * f[2];
-        gpsi(i, 2) = -f[0] * f[1] * df[2];
+        psi(i) = P[0] + P[1] + P[2] - k2 * (P[0] * P[1] + P[1] * P[2] + P[0] * P[2]) + k3 * P[0] * P[1] * P[2];
+        for (int c = 0; c < 3; ++c) {
+          const T o1 = P[(c + 1) % 3], o2 = P[(c + 2) % 3];
+          gpsi(i, c) = dP[c] * (T(1) - k2 * (o1 + o2) + k3 * o1 * o2);
+        }
       });
 }
 

@@ -1,5 +1,6 @@
 #include "solvers/sph/sph_setup.hpp"
 
+#include <array>
 #include <cmath>
 #include <functional>
 
@@ -89,6 +90,23 @@ double sph_lattice_kernel_sum(int kernel_kind, double h, double r) {
   return s;
 }
 
+std::array<double, 2> sph_wall_overlap(int kernel_kind, double h, double r) {
+  const auto K = sph::SmoothingKernel<double>::make(kernel_kind, h);
+  const int m = static_cast<int>(std::ceil(h / (2 * r))) + 1;
+  double full = 0, one = 0, two = 0, three = 0;
+  for (int i = -m; i <= m; ++i)
+    for (int j = -m; j <= m; ++j)
+      for (int k = -m; k <= m; ++k) {
+        const double w = K.W(2 * r * std::sqrt(double(i * i + j * j + k * k)));
+        full += w;
+        if (i <= -1) one += w;
+        if (i <= -1 && j <= -1) two += w;
+        if (i <= -1 && j <= -1 && k <= -1) three += w;
+      }
+  one /= full, two /= full, three /= full;
+  return {two / (one * one), three / (one * one * one)};
+}
+
 std::vector<double> sph_boundary_table(int kernel_kind, double h, double r, int n) {
   const auto K = sph::SmoothingKernel<double>::make(kernel_kind, h);
   // A(s) = 2 pi int_|s|^h W(q) q dq (the kernel integrated over the plane at distance s) and
@@ -138,10 +156,33 @@ std::vector<double> sph_boundary_table(int kernel_kind, double h, double r, int 
     const double d = -h + k * step;
     out[size_t(k) * 2] = scale(d) * P[size_t(k) * 64];
   }
-  // A = -dPsi/dd of the scaled table (central differences; one-sided at the ends).
+  // A, the gradient's magnitude, is calibrated on its own: at d = r and d = 3 r it equals the
+  // gradient sum_missing grad W / sum_all W of the lattice layers the wall replaces, so the
+  // density gradient of a resting lattice particle (fluid plus wall) is zero and a pressure field
+  // pushes it no more than its neighbours (no spurious force at the wall). In between and beyond
+  // the continuum's A = -dPsi/dd scaled by the interpolated factor.
+  double g1 = 0, g3 = 0;  // |sum grad W| of the missing layers, per unit of sum W
+  for (int i = -m; i <= m; ++i)
+    for (int j = -m; j <= m; ++j)
+      for (int k = -m; k <= m; ++k) {
+        const double len = 2 * r * std::sqrt(double(i * i + j * j + k * k));
+        const double gz = K.grad_factor(len) * (-2 * r * k);  // z-component of grad_i W(x_i - x_j), x_i = 0
+        if (k <= -1) g1 += gz;
+        if (k <= -2) g3 += gz;
+      }
+  g1 = std::abs(g1) / full, g3 = std::abs(g3) / full;
+  auto a_at = [&](double d) {
+    const double at = (d + h) / ds;
+    const int kk = std::min(static_cast<int>(at), fine - 1);
+    const double w = at - kk;
+    return (1 - w) * A[size_t(kk)] + w * A[size_t(kk) + 1];
+  };
+  const double a1 = g1 / a_at(r);
+  const double a3 = a_at(3 * r) > 0 ? g3 / a_at(3 * r) : a1;
   for (int k = 0; k < n; ++k) {
-    const int a = k > 0 ? k - 1 : k, b = k < n - 1 ? k + 1 : k;
-    out[size_t(k) * 2 + 1] = -(out[size_t(b) * 2] - out[size_t(a) * 2]) / ((b - a) * step);
+    const double d = -h + k * step;
+    const double c = d <= r ? a1 : d >= 3 * r ? a3 : a1 + (a3 - a1) * (d - r) / (2 * r);
+    out[size_t(k) * 2 + 1] = c * A[size_t(k) * 64];
   }
   return out;
 }

@@ -1,8 +1,10 @@
 #include "solvers/sph/sph_solver.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "kernels/sph/density.hpp"
@@ -41,6 +43,48 @@ int count_moved(const ExecSpace& exec, const Kokkos::View<int*, Device>& order, 
 template <class V>
 V make_view(const char* label, int n) {
   return V(std::string(label), static_cast<size_t>(n));
+}
+// Initial pressure values pi = p / rho0^2 of fluid at rest under gravity: for each particle, the
+// depth below the top of its object's column (particles binned into columns of width 2 r across
+// the gravity direction), p = rho0 |g| depth. Exact for a resting tank, a guess the solver
+// corrects elsewhere (a dam break starts with the column's hydrostatic pressure, as behind a gate).
+std::vector<double> hydrostatic_pi(const Scene& scene, const std::vector<SphObjectInit>& inits) {
+  const Vec3d& g = scene.sim.gravity;
+  const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  size_t n = 0;
+  for (const SphObjectInit& init : inits) n += init.particles.size();
+  std::vector<double> out(n, 0.0);
+  if (gn == 0) return out;
+  const double up[3] = {-g[0] / gn, -g[1] / gn, -g[2] / gn};
+  // Two unit vectors across gravity.
+  double e1[3] = {1, 0, 0};
+  if (std::abs(up[0]) > 0.9) e1[0] = 0, e1[1] = 1;
+  const double d1 = e1[0] * up[0] + e1[1] * up[1] + e1[2] * up[2];
+  for (int a = 0; a < 3; ++a) e1[a] -= d1 * up[a];
+  const double l1 = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+  for (double& c : e1) c /= l1;
+  const double e2[3] = {up[1] * e1[2] - up[2] * e1[1], up[2] * e1[0] - up[0] * e1[2], up[0] * e1[1] - up[1] * e1[0]};
+  const double r = sph_settings(scene).particle_radius, w = 2 * r;
+  size_t q = 0;
+  for (const SphObjectInit& init : inits) {
+    const double rho0 = sph_spec(scene.objects[size_t(init.scene_index)]).material.density;
+    std::map<std::pair<long, long>, double> top;
+    auto key = [&](const Vec3d& x) {
+      return std::make_pair(static_cast<long>(std::floor((x[0] * e1[0] + x[1] * e1[1] + x[2] * e1[2]) / w + 0.5)),
+                            static_cast<long>(std::floor((x[0] * e2[0] + x[1] * e2[1] + x[2] * e2[2]) / w + 0.5)));
+    };
+    auto height = [&](const Vec3d& x) { return x[0] * up[0] + x[1] * up[1] + x[2] * up[2]; };
+    for (const Vec3d& x : init.particles) {
+      auto it = top.find(key(x));
+      if (it == top.end()) top.emplace(key(x), height(x));
+      else it->second = std::max(it->second, height(x));
+    }
+    for (const Vec3d& x : init.particles) {
+      const double depth = top[key(x)] + r - height(x);  // the surface half a spacing above the top particle
+      out[q++] = gn * depth / rho0;                        // p / rho0^2 with p = rho0 |g| depth
+    }
+  }
+  return out;
 }
 }  // namespace
 
@@ -85,6 +129,9 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
   table_.h = Real(h);
   table_.n = kTableSamples;
   table_.inv_step = Real((kTableSamples - 1) / (2 * h));
+  const std::array<double, 2> overlap = sph_wall_overlap(kind, h, r);
+  wall_k2_ = Real(overlap[0]);
+  wall_k3_ = Real(overlap[1]);
 
   // Particles: a lattice particle's mass gives it the rest density (sph_lattice_kernel_sum).
   const double lattice_sum = sph_lattice_kernel_sum(kind, h, r);
@@ -148,6 +195,12 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
     }
     range.end = q;
     objects_.push_back(range);
+  }
+  if (dfsph_) {  // the first constant-density solve warm-starts from the resting columns' pressure
+    const std::vector<double> pi0 = hydrostatic_pi(scene, inits);
+    auto hpi = Kokkos::create_mirror_view(p_.pi);
+    for (int i = 0; i < n; ++i) hpi(i) = Real(pi0[size_t(i)]);
+    Kokkos::deep_copy(p_.pi, hpi);
   }
   Kokkos::deep_copy(p_.x, hx);
   Kokkos::deep_copy(p_.v, hv);
@@ -223,7 +276,7 @@ void SphSolver::sort_and_search(const ExecSpace& exec) {
     p_.nbr = decltype(p_.nbr)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::sph::nbr"),
                               static_cast<size_t>(p_.size()), static_cast<size_t>(most + 16));
   }
-  sph::wall_boundary(exec, p_, table_, lo_, hi_);
+  sph::wall_boundary(exec, p_, table_, lo_, hi_, wall_k2_, wall_k3_);
   for (const MpmCollider& c : colliders_) sph::sdf_boundary(exec, p_, table_, c.sdf);
 }
 

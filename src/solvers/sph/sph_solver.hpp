@@ -87,6 +87,7 @@ class SphSolver final : public Solver {
   Real margin_ = 0;  // hard boundary distance, m
   sph::SmoothingKernel<Real> kernel_;
   sph::BoundaryTable<Real, Device> table_;
+  Real wall_k2_ = 1, wall_k3_ = 1;  // overlap of the walls' volume fractions (sph_wall_overlap)
   Particles p_;
   sph::ObjectParams<Real, Device> params_;
   Kokkos::View<Real*, Device> stiffness_;  // per object, m^2/s^2
