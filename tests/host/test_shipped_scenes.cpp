@@ -27,6 +27,7 @@ TEST(ShippedScenes, ParseLoadAndPlan) {
   // The examples the README lists, with their solvers.
   for (const char* want : {"jelly_drop.toml: mpm ", "donut_jelly.toml: mpm ", "jelly_bowl.toml: mpm ",
                            "arm_sweep.toml: rigid ", "donut_toss.toml: rigid ",
-                           "sand_onto_donut.toml: mpm ", "snowball_and_metal_bar.toml: mpm "})
+                           "sand_onto_donut.toml: mpm ", "snowball_and_metal_bar.toml: mpm ",
+                           "cloth_over_dome.toml: xpbd "})
     EXPECT_TRUE(seen.count(want)) << want;
 }
