@@ -35,7 +35,8 @@ struct DihedralBending {
     s = dot(cross(nA, nB), e) * inv_le;
     c = dot(nA, nB);
     if (g) {
-      const Vec3<T> uA = (T(1) / a2) * nA, uB = (T(1) / b2) * nB;
+      const T inv_ab = T(1) / (a2 * b2);  // one division for both
+      const Vec3<T> uA = (b2 * inv_ab) * nA, uB = (a2 * inv_ab) * nB;
       const T le = le2 * inv_le;
       g[0] = (-le) * uA;
       g[1] = (-le) * uB;

@@ -4,9 +4,10 @@
 //   x_i += w_i grad_i C dlambda,  lambda += dlambda,
 // for any constraint type C that supplies evaluate(p, params, grad) -> C (distance.hpp,
 // dihedral_bending.hpp, attachment.hpp, tet_volume.hpp), or two rows solved together
-// (evaluate_rows: neo_hookean.hpp). `accumulate` = false is plain PBD: lambda is taken
-// as zero at every projection, so alpha acts as a stiffness per iteration,
-// k = sum w |grad C|^2 / (sum w |grad C|^2 + alpha~), and the result depends on the iteration count.
+// (evaluate_rows: neo_hookean.hpp). `accumulate` = false takes lambda as zero: the first sweep
+// of a substep (so lambda needs no reset pass) and every sweep of plain PBD, where alpha acts as a
+// stiffness per iteration, k = sum w |grad C|^2 / (sum w |grad C|^2 + alpha~), and the result
+// depends on the iteration count.
 //
 // Two parallel sweeps over a constraint set:
 //  - project_colour: Gauss-Seidel over one colour [begin, end) (constraints of a colour share no

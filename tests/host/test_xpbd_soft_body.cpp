@@ -195,3 +195,58 @@ color = [0.2, 0.8, 0.3]
 
 }  // namespace
 }  // namespace splatsim
+
+namespace splatsim {
+namespace {
+
+// Confined compression of a Neo-Hookean cube by 10 %: bottom and top faces held (kinematic), the
+// four sides against slip walls, so the exact state is homogeneous, F = diag(1, 1, 0.9). For the
+// stable Neo-Hookean energy mu/2 |F|^2 + lambda/2 (J - gamma)^2, gamma = 1 + mu/lambda, the stress
+// is P = mu F + lambda (J - gamma) J F^-T, so P_zz = (mu + lambda)(s - 1) and the top face carries
+// |F_z| = 0.1 (mu + lambda) A0. The XPBD force is sum grad C lambda / h^2 on the top particles.
+TEST(XpbdSoftBody, NeoHookeanCubeCompressedTenPercentCarriesTheAnalyticForce) {
+  const double E = 1e4, nu = 0.3, L = 0.1, s = 0.9;
+  const double mu = E / (2 * (1 + nu)), lam = E * nu / ((1 + nu) * (1 - 2 * nu));
+  const double expected = (1 - s) * (mu + lam) * L * L;
+  XpbdModel m;
+  const int res[3] = {5, 5, 5};
+  SoftBodyParams p;
+  p.youngs_modulus = E;
+  p.poisson_ratio = nu;
+  p.thickness = 1e-9;
+  add_soft_body(m, "cube", {0.5, 0.5, L / 2}, {L, L, L}, res, p, {1, 1, 1}, 0.9);
+  std::vector<int> top;
+  std::vector<double> z0;
+  for (int i = 0; i < m.particle_count(); ++i) {
+    const double z = m.x[size_t(i)][2];
+    z0.push_back(z);
+    if (z < 1e-12 || z > L - 1e-12) m.inv_mass[size_t(i)] = 0;  // held faces
+    if (z > L - 1e-12) top.push_back(i);
+    m.x[size_t(i)][2] = z > L - 1e-12 ? s * L : z * (1 - 0.5 * (1 - s));  // top at 90 %, the interior halfway
+  }
+  XpbdSettings st;
+  st.substeps = 10;
+  st.damping = 20;
+  Domain d;
+  d.min = {0.5 - L / 2, 0.5 - L / 2, -1};
+  d.max = {0.5 + L / 2, 0.5 + L / 2, 1};
+  XpbdSolver solver(st, {0, 0, 0}, d, XpbdModel(m));
+  StepContext ctx;
+  ctx.dt = 1e-3;
+  for (int k = 0; k < 600; ++k) solver.project(ctx);  // 0.6 s: settles
+  const std::vector<Vec3d> f = solver.constraint_forces();
+  double fz = 0;
+  for (int i : top) fz += f[size_t(i)][2];
+  // The interior reached the homogeneous state.
+  const std::vector<Vec3d> x = solver.positions();
+  double worst = 0;
+  for (int i = 0; i < m.particle_count(); ++i)
+    worst = std::max(worst, std::fabs(x[size_t(i)][2] - s * z0[size_t(i)]));
+  std::printf("confined compression 10 %%: top force %.4f N, analytic %.4f N (error %.2e), worst |z - s z0| %.2e m\n", fz,
+              expected, (fz - expected) / expected, worst);
+  EXPECT_NEAR(fz, expected, 0.05 * expected);
+  EXPECT_LT(worst, 1e-4);
+}
+
+}  // namespace
+}  // namespace splatsim

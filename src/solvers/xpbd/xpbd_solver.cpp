@@ -153,8 +153,9 @@ double XpbdSolver::stable_dt(double cfl) const {
   return cfl * settings_.substeps * double(min_radius_) / vmax;
 }
 
-void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2) {
-  const bool accumulate = !settings_.pbd;
+void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2, bool first) {
+  // lambda starts each substep at 0: the first sweep reads none (no reset pass needed); plain PBD never does.
+  const bool accumulate = !settings_.pbd && !first;
   for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
     using C = decltype(c);
     constexpr int k = constraint_index<C>(XpbdConstraints{});
@@ -174,16 +175,13 @@ void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2) {
 void XpbdSolver::project(const StepContext& ctx) {
   const ExecSpace& exec = ctx.exec;
   const Real h = Real(ctx.dt / settings_.substeps);
+  last_h_ = double(h);
   const Real inv_h2 = Real(1) / (h * h);
   Real max_v2 = 0;
   for (int s = 0; s < settings_.substeps; ++s) {
     xpbd::predict(exec, particles_, h, gravity_);
-    for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
-      constexpr int k = constraint_index<decltype(c)>(XpbdConstraints{});
-      if (std::get<k>(sets_).size() > 0) Kokkos::deep_copy(exec, std::get<k>(sets_).lambda, Real(0));
-    });
     for (int it = 0; it < settings_.iterations; ++it) {
-      sweep(exec, inv_h2);
+      sweep(exec, inv_h2, it == 0);
       xpbd::collide_walls(exec, particles_, lo_, hi_, wall_response_, wall_friction_);
       for (const MpmCollider& col : colliders_) {
         const int response = col.wall == mpm::kWallSticky ? xpbd::kSticky
@@ -248,6 +246,40 @@ std::vector<Vec3d> XpbdSolver::velocities() const {
 
 int XpbdSolver::colours(const std::string& type) const {
   return static_cast<int>(model_.set(type).colour_start.size()) - 1;
+}
+
+std::vector<Vec3d> XpbdSolver::constraint_forces() const {
+  const std::vector<Vec3d> x = positions();
+  std::vector<Vec3d> f(x.size(), Vec3d{0, 0, 0});
+  if (!(last_h_ > 0)) return f;
+  const double inv_h2 = 1 / (last_h_ * last_h_);
+  for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
+    using C = decltype(c);
+    constexpr int k = constraint_index<C>(XpbdConstraints{});
+    const XpbdHostConstraints& s = model_.constraints[size_t(k)];
+    if (s.size() == 0) return;
+    auto lambda = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), std::get<k>(sets_).lambda);
+    for (int q = 0; q < s.size(); ++q) {
+      Vec3<double> p[C::arity];
+      for (int j = 0; j < C::arity; ++j) {
+        const Vec3d& y = x[size_t(s.idx[size_t(q * C::arity + j)])];
+        p[j] = vec3<double>(y[0], y[1], y[2]);
+      }
+      const double* prm = &s.params[size_t(q * C::num_params)];
+      Vec3<double> g[2][C::arity];
+      if constexpr (C::rows == 1) {
+        C::template evaluate<double>(p, prm, g[0]);
+      } else {
+        double value[2];
+        C::template evaluate_rows<double>(p, prm, value, g);
+      }
+      for (int r = 0; r < C::rows; ++r)
+        for (int j = 0; j < C::arity; ++j)
+          for (int a = 0; a < 3; ++a)
+            f[size_t(s.idx[size_t(q * C::arity + j)])][a] += g[r][j][a] * double(lambda(q, r)) * inv_h2;
+    }
+  });
+  return f;
 }
 
 void XpbdSolver::append_state(StateFrame& frame) const {

@@ -52,10 +52,14 @@ class XpbdSolver final : public Solver {
   std::vector<Vec3d> positions() const;  // host copy of the current positions
   std::vector<Vec3d> velocities() const;
   int colours(const std::string& type) const;  // colours of a constraint set
+  // Per particle, the force the constraints exert on it over the last substep, sum grad C lambda / h^2
+  // (N; host, from the multipliers of the last substep and the current positions). On a kinematic
+  // (pinned) particle it is the load the object puts on its support.
+  std::vector<Vec3d> constraint_forces() const;
 
  private:
   void setup(XpbdModel model);
-  void sweep(const ExecSpace& exec, Real inv_h2);  // one iteration over every constraint set
+  void sweep(const ExecSpace& exec, Real inv_h2, bool first);  // one iteration over every constraint set
   XpbdSettings settings_;
   Vec3<Real> gravity_;
   Vec3<Real> lo_, hi_;
@@ -70,6 +74,7 @@ class XpbdSolver final : public Solver {
   Kokkos::View<int* [3], Device> triangles_;
   Real max_v2_ = 0;
   Real min_radius_ = 0;
+  double last_h_ = 0;  // s, the last XPBD substep
 };
 
 std::vector<std::string> xpbd_effects(const Scene& scene, const std::vector<int>& objects);
