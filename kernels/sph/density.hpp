@@ -53,7 +53,7 @@ T density_and_factor(const Exec& exec, const Particles<T, Device>& p, const Smoo
           T GtG = T(0);
           for (int a = 0; a < 3; ++a) {
             const T b = r0 * gpsi(i, a);
-            GtG += (G[a] + T(2) * b) * (G[a] + b);
+            GtG += (G[a] + T(kMirror) * b) * (G[a] + b);
           }
           const T D = (GtG > T(0) ? GtG : T(0)) + mi * sum2;
           alpha(i) = D > T(0) ? T(1) / D : T(0);

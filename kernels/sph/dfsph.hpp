@@ -65,8 +65,8 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
   return n > 0 ? double(sum) / kErrorScale / double(n) : 0.0;
 }
 
-// One Jacobi sweep: pi_i = err_i alpha_i scale (scale 1/dt for the divergence solve, 1/dt^2
-// for the density solve), the velocity change above, and acc_i += pi_i.
+// One Jacobi sweep: pi_i = err_i alpha_i scale (scale omega/dt for the divergence solve,
+// omega/dt^2 for the density solve, omega the relaxation), the velocity change above, and acc_i += pi_i.
 template <class Exec, class T, class Device>
 void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const SmoothingKernel<T>& K, T dt, T scale,
                     const Kokkos::View<T*, Device>& acc) {
@@ -93,7 +93,7 @@ void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const Smoot
           const T f = pij * mass(j) * K.grad_factor(kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
-        const T b = T(2) * rho0(i) * pii;
+        const T b = T(kMirror) * rho0(i) * pii;
         for (int a = 0; a < 3; ++a) v(i, a) -= dt * (dv[a] + b * gpsi(i, a));
         acc(i) += pii;
       });
@@ -124,7 +124,7 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
           const T f = pij * mass(j) * K.grad_factor(kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
-        const T b = T(2) * rho0(i) * pii;
+        const T b = T(kMirror) * rho0(i) * pii;
         for (int a = 0; a < 3; ++a) v(i, a) -= dt * (dv[a] + b * gpsi(i, a));
       });
 }

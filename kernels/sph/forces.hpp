@@ -67,7 +67,7 @@ void accelerations(const Exec& exec, const Particles<T, Device>& p, const Object
           }
         }
         if (with_pressure) {
-          const T f = -T(2) * rho0(i) * pii;
+          const T f = -T(kMirror) * rho0(i) * pii;
           for (int a = 0; a < 3; ++a) ai[a] += f * gpsi(i, a);
         }
         for (int a = 0; a < 3; ++a) acc(i, a) = ai[a];

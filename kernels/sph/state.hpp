@@ -7,6 +7,10 @@
 
 namespace splatsim::sph {
 
+// A wall mirrors the particle's pressure (p_b = p_i): its pressure term is p_i/rho_i^2 + p_b/rho_b^2
+// = 2 p_i/rho_i^2 (Akinci et al. 2012 with pressure mirroring).
+constexpr double kMirror = 2.0;
+
 template <class T, class Device>
 struct Particles {
   Kokkos::View<T* [3], Device> x;    // m

@@ -21,6 +21,9 @@ namespace {
 constexpr int kTableSamples = 257;
 constexpr int kMinNeighboursDivergence = 20;  // SPlisHSPlasH's particle-deficiency rule (3-D)
 constexpr double kDensityBlowUp = 1.5;         // rho / rho0 beyond this is a failed simulation
+// Jacobi relaxation of both solves: unrelaxed sweeps (omega = 1) diverge in a thin slab between
+// walls (a dam break 4 particles thick reached 88 m/s in its first solve); 0.5 converges there.
+constexpr double kOmega = 0.5;
 
 int wall_response(WallKind k) {
   switch (k) {
@@ -306,7 +309,7 @@ void SphSolver::divergence_solve(const StepContext& ctx) {
   double err = sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence) * ctx.dt;
   int it = 0;
   while ((err > settings_.divergence_tolerance || it < 1) && it < settings_.max_iterations) {
-    sph::pressure_sweep(exec, p_, kernel_, dt, Real(1) / dt, p_.pi_v);
+    sph::pressure_sweep(exec, p_, kernel_, dt, Real(kOmega) / dt, p_.pi_v);
     err = sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence) * ctx.dt;
     ++it;
   }
@@ -332,7 +335,7 @@ void SphSolver::density_solve(const StepContext& ctx) {
   const double tol = first ? 0.01 * settings_.density_tolerance : settings_.density_tolerance;
   const int most = first ? 20 * settings_.max_iterations : settings_.max_iterations;
   while ((err > tol || it < 2) && it < most) {
-    sph::pressure_sweep(exec, p_, kernel_, dt, Real(1) / (dt * dt), p_.pi);
+    sph::pressure_sweep(exec, p_, kernel_, dt, Real(kOmega) / (dt * dt), p_.pi);
     err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
     ++it;
   }
