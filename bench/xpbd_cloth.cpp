@@ -1,13 +1,14 @@
 // XPBD cloth throughput (issue 12): a 1 m x 1 m cloth of 200 x 200 particles (distance
 // constraints on the triangle edges + dihedral bending across every interior edge) dropped onto a
 // sphere collider (r = 0.25 m) and draping over it, 5 XPBD substeps of 1 iteration per step
-// (step dt = 1/120 s by default). Time per step (predict, constraints, walls, collider, velocity,
+// (step dt = 1/600 s by default: h = 1/3000 s; with dt = 1/120 s the hanging parts stretch by tens
+// of percent and Jacobi diverges). Time per step (predict, constraints, walls, collider, velocity,
 // the guards) for graph colouring (Gauss-Seidel per colour) and for Jacobi (atomics + averaging),
 // with the constraint error reached (mean and max |C| / l0 of the distance constraints after the
 // run), so the faster one can be checked to converge too. Run with OMP_NUM_THREADS=2.
 // (Pinned at two corners with dt = 1/60 s, 5 x 1 sweeps cannot carry the corner loads of 40k
 // particles: the corner links stretch without bound and the strain guard stops the run.)
-// Usage: bench_xpbd_cloth [--n 200] [--steps 100] [--substeps 5] [--dt 0.008333] [--bending 1e-2 (compliance, 1/(N m))]
+// Usage: bench_xpbd_cloth [--n 200] [--steps 100] [--substeps 5] [--dt 0.0016667] [--bending 1e-2 (compliance, 1/(N m))]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,7 +25,8 @@ using namespace splatsim;
 namespace {
 
 struct Result {
-  double mean_ms = 0, median_ms = 0, strain = 0, max_strain = 0;
+  double mean_ms = 0, median_ms = 0, min_ms = 0, strain = 0, max_strain = 0;
+  std::string failure;  // the guard's message, if the run diverged
   int constraints = 0, distance_colours = 0, bending_colours = 0;
 };
 
@@ -63,7 +65,12 @@ Result run(int n, int steps, int substeps, double dt, bool jacobi, double bendin
     Kokkos::fence();
     const auto t0 = std::chrono::steady_clock::now();
     solver.project(ctx);
-    solver.check(ctx);
+    try {
+      solver.check(ctx);
+    } catch (const NumericalError& e) {
+      r.failure = e.what();
+      return r;
+    }
     Kokkos::fence();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (k >= 10) t.push_back(ms);  // the first 10 steps warm up
@@ -71,6 +78,7 @@ Result run(int n, int steps, int substeps, double dt, bool jacobi, double bendin
   for (double v : t) r.mean_ms += v / t.size();
   std::sort(t.begin(), t.end());
   r.median_ms = t[t.size() / 2];
+  r.min_ms = t.front();
   // Mean strain of the distance constraints at the end.
   const std::vector<Vec3d> x = solver.positions();
   const XpbdHostConstraints& s = solver.model().set("distance");
@@ -93,7 +101,7 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   int n = 200, steps = 100, substeps = 5;
   double bending = 1e-2;  // 1/(N m)
-  double dt = 1.0 / 120;  // s
+  double dt = 1.0 / 600;  // s
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--n")) n = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
@@ -103,11 +111,16 @@ int main(int argc, char** argv) {
   }
   std::printf("# XPBD cloth %d x %d particles onto a sphere, %d substeps x 1 iteration per step of %.5f s, %d steps, %s with %d threads\n",
               n, n, substeps, dt, steps, exec_space_name(), ExecSpace().concurrency());
-  std::printf("parallel,constraints,distance_colours,bending_colours,mean_ms_per_step,median_ms_per_step,mean_strain,max_strain\n");
+  std::printf("parallel,constraints,distance_colours,bending_colours,mean_ms_per_step,median_ms_per_step,min_ms_per_step,mean_strain,max_strain\n");
   for (bool jacobi : {false, true}) {
     const Result r = run(n, steps, substeps, dt, jacobi, bending);
-    std::printf("%s,%d,%d,%d,%.2f,%.2f,%.2e,%.2e\n", jacobi ? "jacobi" : "colouring", r.constraints, r.distance_colours,
-                r.bending_colours, r.mean_ms, r.median_ms, r.strain, r.max_strain);
+    if (!r.failure.empty()) {
+      std::printf("%s,%d,%d,%d,diverged: %s\n", jacobi ? "jacobi" : "colouring", r.constraints, r.distance_colours,
+                  r.bending_colours, r.failure.c_str());
+      continue;
+    }
+    std::printf("%s,%d,%d,%d,%.2f,%.2f,%.2f,%.2e,%.2e\n", jacobi ? "jacobi" : "colouring", r.constraints, r.distance_colours,
+                r.bending_colours, r.mean_ms, r.median_ms, r.min_ms, r.strain, r.max_strain);
     std::fflush(stdout);
   }
   return 0;
