@@ -10,7 +10,7 @@
 
 namespace splatsim::sph {
 
-// Fills p.rho (and p.alpha when with_factor); returns max_i rho_i / rho0_i (NaN-safe: a
+// Fills p.rho and p.gw (and p.alpha when with_factor); returns max_i rho_i / rho0_i (NaN-safe: a
 // non-finite density returns +inf).
 template <class Exec, class T, class Device>
 T density_and_factor(const Exec& exec, const Particles<T, Device>& p, const SmoothingKernel<T>& K, bool with_factor) {
@@ -23,6 +23,7 @@ T density_and_factor(const Exec& exec, const Particles<T, Device>& p, const Smoo
   const auto gpsi = p.gpsi;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
+  const auto gw = p.gw;
   const T W0 = K.W(T(0));
   T most = T(0);
   Kokkos::parallel_reduce(
@@ -40,8 +41,10 @@ T density_and_factor(const Exec& exec, const Particles<T, Device>& p, const Smoo
           const T len = kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
           const T mj = mass(j);
           r += mj * K.W(len);
+          const T g = K.grad_factor(len);
+          gw(i, k) = g;
           if (with_factor) {
-            const T gf = mj * K.grad_factor(len);
+            const T gf = mj * g;
             for (int a = 0; a < 3; ++a) G[a] += gf * d[a];
             sum2 += gf * gf * len * len / mj;
           }

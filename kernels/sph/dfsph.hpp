@@ -32,6 +32,7 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
   const auto err = p.err;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
+  const auto gw = p.gw;
   const int n = p.size();
   long long sum = 0;
   Kokkos::parallel_reduce(
@@ -45,7 +46,7 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
         for (int k = 0; k < c; ++k) {
           const int j = nbr(i, k);
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T gf = mass(j) * K.grad_factor(kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+          const T gf = mass(j) * gw(i, k);
           e += gf * ((vi[0] - v(j, 0)) * d[0] + (vi[1] - v(j, 1)) * d[1] + (vi[2] - v(j, 2)) * d[2]);
         }
         T out;
@@ -79,6 +80,7 @@ void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const Smoot
   const auto alpha = p.alpha;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
+  const auto gw = p.gw;
   Kokkos::parallel_for(
       "splatsim::sph::pressure_sweep", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
         const T pii = err(i) * alpha(i) * scale;
@@ -90,7 +92,7 @@ void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const Smoot
           const T pij = pii + err(j) * alpha(j) * scale;
           if (pij == T(0)) continue;
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T f = pij * mass(j) * K.grad_factor(kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+          const T f = pij * mass(j) * gw(i, k);
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
         const T b = T(kMirror) * rho0(i) * pii;
@@ -110,6 +112,7 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
   const auto gpsi = p.gpsi;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
+  const auto gw = p.gw;
   Kokkos::parallel_for(
       "splatsim::sph::apply_pressure", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
         const T pii = factor * pv(i);
@@ -121,7 +124,7 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
           const T pij = pii + factor * pv(j);
           if (pij == T(0)) continue;
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T f = pij * mass(j) * K.grad_factor(kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+          const T f = pij * mass(j) * gw(i, k);
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
         const T b = T(kMirror) * rho0(i) * pii;
@@ -129,16 +132,16 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
       });
 }
 
-// pv_i = factor pv_i where keep_i (err_i > 0), else 0: the warm start keeps the pressure of
-// particles that are compressed and drops it where a particle has come free.
+// pv_i = factor pv_i where err_i > 0 (density_error's value: compressing, or predicted above rest
+// density), else 0: the warm start keeps the pressure where it is needed and drops it where a
+// particle has come free.
 template <class Exec, class T, class Device>
-void scale_where_compressed(const Exec& exec, const Particles<T, Device>& p, const Kokkos::View<T*, Device>& pv,
-                            T factor, bool only_compressed) {
+void warm_start_where_compressed(const Exec& exec, const Particles<T, Device>& p, const Kokkos::View<T*, Device>& pv,
+                                 T factor) {
   const auto err = p.err;
   Kokkos::parallel_for(
-      "splatsim::sph::warm_start", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
-        pv(i) = (!only_compressed || err(i) > T(0)) ? factor * pv(i) : T(0);
-      });
+      "splatsim::sph::warm_start_compressed", Kokkos::RangePolicy<Exec>(exec, 0, p.size()),
+      KOKKOS_LAMBDA(const int i) { pv(i) = err(i) > T(0) ? factor * pv(i) : T(0); });
 }
 
 }  // namespace splatsim::sph

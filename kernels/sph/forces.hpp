@@ -40,6 +40,7 @@ void accelerations(const Exec& exec, const Particles<T, Device>& p, const Object
   const auto obj = p.object;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
+  const auto gw = p.gw;
   const auto mu = op.mu;
   const T g0 = g[0], g1 = g[1], g2 = g[2];
   const T eps_h2 = T(0.01) * K.h * K.h;
@@ -54,7 +55,7 @@ void accelerations(const Exec& exec, const Particles<T, Device>& p, const Object
           const int j = nbr(i, k);
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
           const T r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-          const T gf = K.grad_factor(kmath::sqrt(r2)) * mass(j);  // m_j grad W_ij = gf d
+          const T gf = gw(i, k) * mass(j);  // m_j grad W_ij = gf d
           T s = T(0);
           if (viscous) {
             const T muj = mu(obj(j));

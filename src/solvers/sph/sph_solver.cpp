@@ -156,6 +156,7 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
   p_.gpsi = make_view<decltype(p_.gpsi)>("splatsim::sph::gpsi", n);
   p_.nbr_count = make_view<decltype(p_.nbr_count)>("splatsim::sph::nbr_count", n);
   p_.nbr = decltype(p_.nbr)("splatsim::sph::nbr", static_cast<size_t>(n), 48);
+  p_.gw = decltype(p_.gw)("splatsim::sph::gw", static_cast<size_t>(n), 48);
   const int nobj = static_cast<int>(inits.size());
   params_.mu = make_view<Kokkos::View<Real*, Device>>("splatsim::sph::mu", nobj);
   params_.xsph = make_view<Kokkos::View<Real*, Device>>("splatsim::sph::xsph", nobj);
@@ -243,7 +244,7 @@ std::size_t SphSolver::device_bytes() const {
   const size_t n = static_cast<size_t>(p_.size());
   const size_t reals = 3 * 3 + 9 + 3 + 3 + 1;  // x v a gpsi; mass rho0 rho alpha pi pi_v err psi; scratch
   const size_t ints = 3 + 2 + p_.nbr.extent(1);
-  return n * (reals * sizeof(Real) + ints * sizeof(int)) + cells_.count.span() * 2 * sizeof(int) +
+  return n * ((reals + p_.gw.extent(1)) * sizeof(Real) + ints * sizeof(int)) + cells_.count.span() * 2 * sizeof(int) +
          table_.f.span() * sizeof(Real);
 }
 
@@ -278,6 +279,8 @@ void SphSolver::sort_and_search(const ExecSpace& exec) {
     if (most <= static_cast<int>(p_.nbr.extent(1))) break;
     p_.nbr = decltype(p_.nbr)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::sph::nbr"),
                               static_cast<size_t>(p_.size()), static_cast<size_t>(most + 16));
+    p_.gw = decltype(p_.gw)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::sph::gw"),
+                            static_cast<size_t>(p_.size()), static_cast<size_t>(most + 16));
   }
   sph::wall_boundary(exec, p_, table_, lo_, hi_, wall_k2_, wall_k3_);
   for (const MpmCollider& c : colliders_) sph::sdf_boundary(exec, p_, table_, c.sdf);
@@ -304,7 +307,7 @@ void SphSolver::divergence_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: half of last substep's divergence pressure, where the fluid is compressing.
   sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence);
-  sph::scale_where_compressed(exec, p_, p_.pi_v, Real(0.5), true);
+  sph::warm_start_where_compressed(exec, p_, p_.pi_v, Real(0.5));
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi_v);
   double err = sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence) * ctx.dt;
   int it = 0;
@@ -324,7 +327,7 @@ void SphSolver::density_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: last substep's pressure, kept where the predicted density is above rest.
   sph::density_error(exec, p_, kernel_, dt, 1, 0);
-  sph::scale_where_compressed(exec, p_, p_.pi, Real(1), true);
+  sph::warm_start_where_compressed(exec, p_, p_.pi, Real(1));
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi);
   double err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
   int it = 0;
