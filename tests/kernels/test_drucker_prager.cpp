@@ -338,3 +338,41 @@ TEST(DruckerPrager, DeviceReturnEqualsHost) {
     for (int k = 0; k < 8; ++k) EXPECT_NEAR(ds(i, k), st[k], 1e-14 * (k < 2 ? 1 : kE));
   }
 }
+
+// The SVD-free return (project_without_svd: strain tensors from the log and exp series) and the
+// SVD return (Klar's Alg. 2 on the singular values) agree on F, q, v_c and the stored stress
+// for trials in all three cases, with and without a volume correction and hardening; the
+// SVD-free path takes all but the most strained of them.
+TEST(DruckerPrager, ReturnWithoutTheSvdEqualsTheSvdReturn) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  int taken = 0, cases[3] = {0, 0, 0};
+  for (const DP::Params<double>* p : {&kConst30, &kKlar, &kCohesive})
+    for (int trial = 0; trial < 400; ++trial) {
+      const Mat3<double> R1 = rotation(uni(rng), uni(rng), uni(rng) + 1e-3, kPi * uni(rng));
+      const Mat3<double> R2 = rotation(uni(rng), uni(rng), uni(rng) + 1e-3, kPi * uni(rng));
+      const double vol = 0.03 * uni(rng), shear = trial % 4 == 0 ? 1e-4 : 0.05;
+      const Mat3<double> F = R1 * diag_exp(vol + shear * uni(rng), vol + shear * uni(rng), vol + shear * uni(rng)) *
+                             transpose(R2);
+      const double q0 = 0.3 * (1 + uni(rng)), vc0 = trial % 3 == 0 ? 0.02 * (1 + uni(rng)) : 0.0;
+      const double phi = DP::friction_angle(*p, q0);
+      const double alpha = p->hardening ? DP::alpha_of(phi) : p->alpha0;
+      const double apex = p->hardening ? DP::apex_strain(*p, phi) : p->apex0;
+      double s1[8] = {q0, vc0}, s2[8] = {q0, vc0};
+      Mat3<double> F1;
+      const bool fast = DP::project_without_svd(*p, F, alpha, apex, s1, F1);
+      taken += fast;
+      if (!fast) continue;
+      const Mat3<double> F2 = DP::project_with_svd(*p, F, alpha, apex, s2);
+      const double dF = max_abs_diff(F2, F);
+      cases[dF == 0 ? 0 : (std::abs(s2[0] - q0) > 0 && s2[1] > 0 ? 2 : 1)]++;
+      EXPECT_LT(max_abs_diff(F1, F2), 1e-13) << "trial " << trial;
+      EXPECT_NEAR(s1[0], s2[0], 1e-13);
+      EXPECT_NEAR(s1[1], s2[1], 1e-13);
+      for (int k = 2; k < 8; ++k) EXPECT_NEAR(s1[k], s2[k], 1e-12 * kE) << "trial " << trial << " slot " << k;
+    }
+  EXPECT_GT(taken, 1100);  // the rest (|Z|_F > 0.1, strains past ~0.1) take the SVD
+  EXPECT_GT(cases[0], 50);  // inside, kept
+  EXPECT_GT(cases[1], 50);  // returned (cone, or inside with a volume correction used)
+  EXPECT_GT(cases[2], 20);  // apex, volume correction stored
+}

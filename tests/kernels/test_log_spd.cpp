@@ -1,6 +1,7 @@
-// Matrix logarithm of an SPD matrix near the identity by the atanh series (kernels/math/log_spd.hpp):
-// against the spectral log U diag(log s^2) U^T from the SVD of F (b = F F^T), from strains of
-// 1e-6 to the series' limit, on the device; exp(L / 2) = V-stretch checks; refuses beyond max_z.
+// Matrix functions near the identity without an eigendecomposition: the logarithm of an SPD
+// matrix by the atanh series (kernels/math/log_spd.hpp) against the spectral log U diag(log s^2) U^T
+// of the SVD of F (b = F F^T), from strains of 1e-6 to the series limit, on the device, and the
+// exponential of a small symmetric matrix (exp_small.hpp) as its inverse; both refuse beyond their limits.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "kernels/math/exp_small.hpp"
 #include "kernels/math/log_spd.hpp"
 #include "kernels/math/svd3.hpp"
 #include "support/test_space.hpp"
@@ -94,4 +96,27 @@ TEST(LogSpd, RefusesFarFromTheIdentityAndNonPositiveMatrices) {
   EXPECT_FALSE(log_spd_near_identity(diag3(-1.0, 1.0, 1.0), L, 100.0));  // b + I singular
   EXPECT_TRUE(log_spd_near_identity(identity3<double>(), L));
   EXPECT_EQ(frobenius(L), 0.0);
+}
+
+// exp_small_symmetric (kernels/math/exp_small.hpp) inverts the series logarithm: exp(L/2)^2 = b,
+// and equals U diag(exp d) U^T for a rotated diagonal; it refuses beyond max_norm.
+TEST(ExpSmall, InvertsTheLogarithmAndMatchesTheSpectralExponential) {
+  for (double strain : {1e-6, 1e-3, 1e-2, 0.04}) {
+    std::vector<Vec3<double>> e;
+    for (const Mat3<double>& F : stretches(strain, 100, e)) {
+      Mat3<double> L, E;
+      ASSERT_TRUE(log_spd_near_identity(mul_abt(F, F), L));
+      ASSERT_TRUE(exp_small_symmetric(0.5 * L, E));
+      EXPECT_LT(frobenius(E * E - mul_abt(F, F)), 1e-14) << "strain " << strain;
+    }
+  }
+  std::mt19937 rng(3);
+  const Mat3<double> R = random_rotation(rng);
+  const double d[3] = {0.3, -0.1, 0.05};  // |A|_F = 0.32
+  Mat3<double> E;
+  ASSERT_TRUE(exp_small_symmetric(R * diag3(d[0], d[1], d[2]) * transpose(R), E));
+  EXPECT_LT(frobenius(E - R * diag3(std::exp(d[0]), std::exp(d[1]), std::exp(d[2])) * transpose(R)), 2e-15);
+  EXPECT_FALSE(exp_small_symmetric(diag3(0.6, 0.0, 0.0), E));
+  EXPECT_TRUE(exp_small_symmetric(diag3(0.6, 0.0, 0.0), E, 1.0));
+  EXPECT_NEAR(E(0, 0), std::exp(0.6), 1e-15);
 }

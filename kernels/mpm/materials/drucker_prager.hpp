@@ -28,6 +28,7 @@
 // The return always rebuilds F = U diag(s_new) V^T with positive s_new, so an inverted trial
 // comes back un-inverted; a case-I trial with v_c = 0 and det F > 0 is returned bit for bit.
 // Exported Gaussians keep their rest shape: a grain's look does not stretch with the continuum.
+#include "kernels/math/exp_small.hpp"
 #include "kernels/math/log_spd.hpp"
 #include "kernels/math/svd3.hpp"
 #include "kernels/mpm/materials/hencky_stvk.hpp"
@@ -136,23 +137,48 @@ struct DruckerPrager {
     hencky_stvk::store_symmetric(tau, s + 2);
   }
 
-  // Case I without the SVD (the common case at rest): the Hencky strain tensor log(F F^T) / 2
-  // from the series of log_spd.hpp gives tr eps and |dev eps| for the test, and tau =
-  // mu log(F F^T) + lambda/2 tr log(F F^T) I. False (nothing stored) when F is far from a
-  // rotation, inverted, carries a volume correction, or is outside the cone.
+  // The whole return without an SVD, for trials whose Hencky strain the series of log_spd.hpp
+  // covers (|log(F F^T)| up to ~0.4: every sand particle that is not flying apart). Every case
+  // keeps the principal axes of b = F F^T, so it works on the strain tensor eps = log(b) / 2:
+  // tr eps and dev eps give the cases, eps_new is eps shifted along I and dev eps, the new
+  // F = exp(eps_new - eps) F (exp_small.hpp; = U diag(exp(eps_new)) V^T of the SVD path) and
+  // tau = mu 2 eps_new + lambda tr eps_new I. False, state untouched: take the SVD.
   template <class T>
-  KOKKOS_INLINE_FUNCTION static bool inside_cone_without_svd(const Params<T>& p, const Mat3<T>& F, T alpha, T apex,
-                                                             T* state) {
-    if (state[1] != T(0) || !(det(F) > T(0))) return false;
+  KOKKOS_INLINE_FUNCTION static bool project_without_svd(const Params<T>& p, const Mat3<T>& F, T alpha, T apex,
+                                                         T* state, Mat3<T>& Fn) {
+    if (!(det(F) > T(0))) return false;
     Mat3<T> L;
     if (!log_spd_near_identity(mul_abt(F, F), L)) return false;
-    const T tr = T(0.5) * trace(L);
-    const T dev2 = T(0.25) * ddot(L, L) - tr * tr / T(3);
-    const T e_tr = tr - T(3) * apex;
-    if (!(e_tr < T(0))) return false;
-    const T dgamma = kmath::sqrt(kmath::fmax(dev2, T(0))) + alpha * (T(3) * p.lambda + T(2) * p.mu) / (T(2) * p.mu) * e_tr;
-    if (!(dgamma <= T(0))) return false;
-    store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, L), state);
+    const Mat3<T> eps = T(0.5) * L;
+    const T vc = state[1];
+    const T tr_eps = trace(eps);
+    const T tr = tr_eps - T(3) * apex + vc;  // tr e
+    Mat3<T> dev = eps;
+    for (int k = 0; k < 3; ++k) dev(k, k) -= tr_eps / T(3);
+    Mat3<T> eps_new;
+    T vc_new = T(0);
+    if (tr >= T(0)) {  // case II: the apex
+      eps_new = apex * identity3<T>();
+      vc_new = kmath::fmax(T(0), vc + p.beta * (tr_eps - T(3) * apex));
+    } else {
+      const T hn = kmath::sqrt(ddot(dev, dev));
+      const T dgamma = hn + alpha * (T(3) * p.lambda + T(2) * p.mu) / (T(2) * p.mu) * tr;
+      if (dgamma <= T(0) && vc == T(0)) {  // case I, nothing to correct: the trial as it is
+        store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, L), state);
+        Fn = F;
+        return true;
+      }
+      eps_new = eps;
+      for (int k = 0; k < 3; ++k) eps_new(k, k) += vc / T(3);
+      if (dgamma > T(0)) eps_new = eps_new - (dgamma / hn) * dev;  // case III: onto the cone
+    }
+    Mat3<T> E;
+    if (!exp_small_symmetric(eps_new - eps, E)) return false;
+    Fn = E * F;
+    const Mat3<T> dq = eps - eps_new;
+    state[0] += kmath::sqrt(ddot(dq, dq));
+    state[1] = vc_new;
+    store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, T(2) * eps_new), state);
     return true;
   }
 
@@ -164,7 +190,15 @@ struct DruckerPrager {
       alpha = alpha_of(phi);
       apex = apex_strain(p, phi);
     }
-    if (inside_cone_without_svd(p, F_trial, alpha, apex, state)) return F_trial;
+    Mat3<T> Fn;
+    if (project_without_svd(p, F_trial, alpha, apex, state, Fn)) return Fn;
+    return project_with_svd(p, F_trial, alpha, apex, state);
+  }
+
+  // The return on the SVD of F (Klar Alg. 2 as written): any trial, inverted or far stretched.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> project_with_svd(const Params<T>& p, const Mat3<T>& F_trial, T alpha, T apex,
+                                                          T* state) {
     const Svd3<T> d = svd3(F_trial);
     const T eps[3] = {hencky(d.s[0]), hencky(d.s[1]), hencky(d.s[2])};
     const T vc = state[1];
