@@ -38,6 +38,9 @@ PLOTS = [
     ("bench_mpm_accuracy_dambreak.csv", "mpm_dambreak", "MPM fluid: dam-break front (Martin & Moyce 1952)",
      "seconds_per_simulated_second", "wall time per simulated second (s)", "max_front_error_rel",
      "max |x_front - experiment| / experiment", "cfl", "cfl = {}", "cells_per_a", None),
+    ("bench_xpbd_accuracy.csv", "xpbd", "XPBD at equal cost: substeps x iterations fixed per case",
+     "substeps", "substeps (the rest of the fixed budget as iterations)", "error",
+     "relative error (see docs/accuracy.md)", "case", "{}", None, None),
 ]
 
 
