@@ -188,3 +188,25 @@ TEST(VonMises, ProportionalPathInManyDeviceStepsEqualsOneStep) {
   EXPECT_NEAR(h(2), Fe(1, 1), 1e-12);
   EXPECT_NEAR(h(3), 1.0, 1e-12);
 }
+
+// The SVD-free radial return (strain tensors from the log and exp series) equals the return on
+// the SVD: F_E, alpha and the stored stress, elastic and plastic trials, hardened and perfect.
+TEST(VonMises, ReturnWithoutTheSvdEqualsTheSvdReturn) {
+  std::mt19937 rng(9);
+  int taken = 0, plastic = 0;
+  for (const VM::Params<double>* p : {&kP, &kPerfect})
+    for (int trial = 0; trial < 300; ++trial) {
+      const Mat3<double> F = rotation(trial, 1, 2, 0.1 * trial) * random_F(rng, 0.04);
+      double s1[VM::state_slots] = {0.01 * (trial % 5)}, s2[VM::state_slots] = {0.01 * (trial % 5)};
+      Mat3<double> F1;
+      if (!VM::project_without_svd(*p, F, s1, F1)) continue;
+      ++taken;
+      const Mat3<double> F2 = VM::project_with_svd(*p, F, s2);
+      plastic += s2[0] > 0.01 * (trial % 5);
+      EXPECT_LT(frobenius(F1 - F2), 1e-13) << "trial " << trial;
+      EXPECT_NEAR(s1[0], s2[0], 1e-14);
+      for (int k = 1; k < VM::state_slots; ++k) EXPECT_NEAR(s1[k], s2[k], 1e-12 * (kP.mu + kP.lambda)) << "slot " << k;
+    }
+  EXPECT_GT(taken, 550);
+  EXPECT_GT(plastic, 100);
+}

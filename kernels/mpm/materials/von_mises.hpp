@@ -9,7 +9,10 @@
 // surface along its own direction, keeping tr eps, so det F_E (the volume) is unchanged:
 // plastic flow is isochoric, as in metals. Optional Kelvin-Voigt damping as fixed_corotated.
 // The return has the SVD of the new F_E, so it also stores that F_E's Kirchhoff stress (slots
-// 1-6) and P2G's kirchhoff() reads it: one SVD per particle-step, not two.
+// 1-6) and P2G's kirchhoff() reads it: one SVD per particle-step, not two, and none where the
+// strain series of log_spd.hpp converge (project_without_svd: the same return on strain tensors).
+#include "kernels/math/exp_small.hpp"
+#include "kernels/math/log_spd.hpp"
 #include "kernels/math/svd3.hpp"
 #include "kernels/mpm/materials/hencky_stvk.hpp"
 #include "kernels/mpm/materials/material.hpp"
@@ -114,6 +117,43 @@ struct VonMises {
   // which lands on the hardened surface r(alpha + sqrt(2/3) dgamma) exactly (linear hardening).
   template <class T>
   KOKKOS_INLINE_FUNCTION static Mat3<T> project(const Params<T>& p, const Mat3<T>& F_trial, T* state) {
+    Mat3<T> Fn;
+    if (project_without_svd(p, F_trial, state, Fn)) return Fn;
+    return project_with_svd(p, F_trial, state);
+  }
+
+  // The return without an SVD where the strain series converge (log_spd.hpp; a metal's elastic
+  // strain is far inside): the radial return keeps the principal axes of F F^T, so with
+  // eps = log(F F^T) / 2 the new strain is eps - (dgamma / |dev eps|) dev eps and
+  // F_new = exp(eps_new - eps) F (exp_small.hpp). False, state untouched: take the SVD.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static bool project_without_svd(const Params<T>& p, const Mat3<T>& F, T* state, Mat3<T>& Fn) {
+    if (!(det(F) > T(0))) return false;
+    Mat3<T> L;
+    if (!log_spd_near_identity(mul_abt(F, F), L)) return false;
+    Mat3<T> dev = T(0.5) * L;
+    const T mean = trace(dev) / T(3);
+    for (int k = 0; k < 3; ++k) dev(k, k) -= mean;
+    const T dev_norm = kmath::sqrt(ddot(dev, dev));
+    const T excess = T(2) * p.mu * dev_norm - yield_radius(p, state[0]);
+    if (!(excess > T(0))) {
+      store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, L), state);
+      Fn = F;
+      return true;
+    }
+    const T dgamma = excess / (T(2) * p.mu + T(2) / T(3) * p.hardening);
+    const Mat3<T> step = (-dgamma / dev_norm) * dev;  // eps_new - eps
+    Mat3<T> E;
+    if (!exp_small_symmetric(step, E)) return false;
+    state[0] += kmath::sqrt(T(2) / T(3)) * dgamma;
+    store_stress(hencky_stvk::kirchhoff_from_log(p.mu, p.lambda, L + T(2) * step), state);
+    Fn = E * F;
+    return true;
+  }
+
+  // The radial return on the SVD of F: any trial, inverted or far stretched.
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static Mat3<T> project_with_svd(const Params<T>& p, const Mat3<T>& F_trial, T* state) {
     const Svd3<T> d = svd3(F_trial);
     const Vec3<T> e = hencky(d.s);
     const T mean = (e[0] + e[1] + e[2]) / T(3);
