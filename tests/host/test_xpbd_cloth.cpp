@@ -228,6 +228,54 @@ point = [-1, -0.5, 1]
   EXPECT_LT(mean_z, 1.0 - 0.01);  // it fell
 }
 
+// Distance and bending constraints are translation invariant (their gradients sum to zero) and
+// XPBD weights corrections by 1/m, so a free cloth's momentum sum m_i v_i changes only by round-off.
+TEST(XpbdCloth, FreeClothConservesMomentumToRoundOff) {
+  XpbdModel m;
+  const int res[3] = {12, 12, 1};
+  ClothParams p;
+  p.density = 0.2;
+  p.stretch_compliance = 1e-4;
+  p.bending_compliance = 1e-3;
+  add_cloth(m, "sheet", make_grid_mesh({0.5, 0.5, 0.5}, {0.3, 0.3, 0}, res, {20, 10, 0}), p, {1, 1, 1}, 0.9);
+  unsigned state = 7u;
+  for (Vec3d& v : m.v)
+    for (int a = 0; a < 3; ++a) {
+      state = state * 1664525u + 1013904223u;
+      v[a] = ((state >> 8) / double(1u << 24) - 0.5) * 0.5;  // m/s: it tumbles and crumples
+    }
+  double P0[3] = {0, 0, 0}, scale = 0;
+  for (size_t i = 0; i < m.v.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      P0[a] += m.v[i][a] / m.inv_mass[i];
+      scale += std::fabs(m.v[i][a]) / m.inv_mass[i];
+    }
+  const std::vector<double> mass_of = [&] {
+    std::vector<double> out;
+    for (double w : m.inv_mass) out.push_back(1 / w);
+    return out;
+  }();
+  Domain d;
+  d.min = {-10, -10, -10};
+  d.max = {10, 10, 10};  // no wall is reached
+  XpbdSolver solver(XpbdSettings{}, {0, 0, 0}, d, std::move(m));
+  StepContext ctx;
+  ctx.dt = 1e-2;
+  for (int k = 0; k < 50; ++k) solver.project(ctx);
+  const std::vector<Vec3d> v = solver.velocities();
+  double worst = 0;
+  for (int a = 0; a < 3; ++a) {
+    double P = 0;
+    for (size_t i = 0; i < v.size(); ++i) P += mass_of[i] * v[i][a];
+    worst = std::max(worst, std::fabs(P - P0[a]) / scale);
+  }
+  std::printf("free cloth: momentum change %.2e of sum m |v|\n", worst);
+  // Round-off: v = (x - x_prev) / h differences positions of ~0.5 m over h = 5e-4 s, ~1e-13 m/s
+  // per particle and substep (measured 1.5e-12 after 1000 substeps); dropping the 1/m weighting or
+  // an unbalanced gradient gives O(1e-2).
+  EXPECT_LT(worst, 1e-10);
+}
+
 TEST(XpbdCloth, NonFiniteParticleIsANumericalErrorNamingObjectParticleAndTime) {
   XpbdModel m;
   const int res[3] = {5, 5, 1};
