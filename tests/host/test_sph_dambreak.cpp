@@ -63,9 +63,11 @@ std::string dam_break(int per_a, const std::string& method) {
 // front is the leading particle, Z = 1 + (x_lead(t) - x_lead(0)) / a; as for the MPM fluid
 // (test_mpm_fluid.cpp) the experiment's gate opening is allowed for by Lethe's shift (the
 // simulated front at T - 0.175 against the table at T). Measured: the front leads the
-// experiment by +8 to +18 % from T = 0.84 on (by +5 to +13 % for the furthest particle with at
-// least 6 neighbours, so it is the body of the surge, not spray): the 5 % is NOT met.
-// Asserted: within 20 %, the state of the method (an exploding or stalled surge is far outside).
+// experiment by +3.9 to +10.5 % from T = 0.84 on (+10.5 % at T = 1.19, +4.4 % at T = 2.5; the
+// furthest particle with at least 6 neighbours is within 0.01 of it, so it is the body of the
+// surge, not spray): the 5 % is NOT met. Asserted: within 12 %, the state of the method
+// (an exploding or stalled surge is far outside). At a / 30 (not run here) it leads by 7 to 12 %
+// at T = 0.84, 1.43, 1.97, 2.5: finer is not closer.
 // WCSPH is not run here: in this 4-particle slab its particles are thrown off the walls (the
 // front reaches the far wall by T = 1.2).
 TEST(SphDamBreak, FrontFollowsMartinMoyce) {
@@ -86,7 +88,7 @@ TEST(SphDamBreak, FrontFollowsMartinMoyce) {
       else EXPECT_LT(std::abs(err), 0.10) << method;  // in the gate's opening (see test_mpm_fluid.cpp)
     }
     std::printf("%s: %lld substeps, worst %.1f %% from T = 0.84 on\n", method, static_cast<long long>(r.world->steps()), 100 * worst);
-    EXPECT_LT(worst, 0.20) << method;
+    EXPECT_LT(worst, 0.12) << method;
   }
 }
 

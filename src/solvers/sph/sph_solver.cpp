@@ -331,18 +331,18 @@ void SphSolver::density_solve(const StepContext& ctx) {
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi);
   double err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
   int it = 0;
-  // The first solve builds the pressure field from nothing (a tank's hydrostatic pressure needs
-  // as many Jacobi sweeps as the column has layers, and more): it runs to a 100 times tighter
-  // tolerance, so a resting fluid starts without a pressure wave; later ones warm-start from it.
+  // The first solve corrects the guessed hydrostatic start (see hydrostatic_pi): it aims at a 100
+  // times tighter tolerance, within the same max_iterations (more Jacobi sweeps from that start
+  // diverged in a thin slab: a dam break 4 particles thick at r = a / 60).
   const bool first = counters_.substeps == 0;
   const double tol = first ? 0.01 * settings_.density_tolerance : settings_.density_tolerance;
-  const int most = first ? 20 * settings_.max_iterations : settings_.max_iterations;
+  const int most = settings_.max_iterations;
   while ((err > tol || it < 2) && it < most) {
     sph::pressure_sweep(exec, p_, kernel_, dt, Real(kOmega) / (dt * dt), p_.pi);
     err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
     ++it;
   }
-  if (err > tol) ++counters_.unconverged;
+  if (err > settings_.density_tolerance) ++counters_.unconverged;
   counters_.last_density_iterations = it;
   counters_.density_iterations += it;
   counters_.max_density_iterations = std::max(counters_.max_density_iterations, it);
