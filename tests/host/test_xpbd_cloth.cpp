@@ -126,6 +126,7 @@ density = 0.2
 stretch_compliance = 1e-6
 bending_compliance = 0.5
 thickness = 0.01
+self_collision = true
 color = [0.9, 0.2, 0.2]
 
 [[object.pin]]
@@ -162,7 +163,7 @@ TEST(XpbdCloth, TwoThreadsEqualOneThreadAndTheClothStaysOffTheCollider) {
   ASSERT_EQ(x[0].size(), x[1].size());
   size_t differ = 0;
   for (size_t i = 0; i < x[0].size(); ++i) differ += x[0][i] != x[1][i] || v[0][i] != v[1][i];
-  EXPECT_EQ(differ, 0u) << "colouring makes the result independent of the thread count, bit for bit";
+  EXPECT_EQ(differ, 0u) << "colouring (and the snapshot self-collision) make the result independent of the thread count, bit for bit";
   // The cloth fell onto the ball and keeps its thickness from it.
   double min_gap = 1e9, lowest = 1e9;
   for (size_t i = 0; i < x[0].size(); i += 3) {
@@ -274,6 +275,43 @@ TEST(XpbdCloth, FreeClothConservesMomentumToRoundOff) {
   // per particle and substep (measured 1.5e-12 after 1000 substeps); dropping the 1/m weighting or
   // an unbalanced gradient gives O(1e-2).
   EXPECT_LT(worst, 1e-10);
+}
+
+// Two sheets (1 cm spacing, 1.5 cm thickness) dropped on the floor one above the other: with
+// self_collision the upper one comes to rest a thickness above the lower one; without it, it
+// falls through onto the floor. Also 1 thread = 2 threads bit for bit (Jacobi with a snapshot).
+double upper_sheet_rest_height(bool self) {
+  XpbdModel m;
+  const int res[3] = {11, 11, 1};
+  ClothParams p;
+  p.thickness = 0.015;
+  p.self_collision = self;
+  p.bending_compliance = 0.1;
+  add_cloth(m, "lower", make_grid_mesh({0.5, 0.5, 0.05}, {0.1, 0.1, 0}, res, {0, 0, 0}), p, {1, 1, 1}, 0.9);
+  add_cloth(m, "upper", make_grid_mesh({0.5, 0.5, 0.12}, {0.1, 0.1, 0}, res, {0, 0, 10}), p, {1, 1, 1}, 0.9);
+  XpbdSettings s;
+  s.substeps = 10;
+  s.damping = 2;
+  Domain d;
+  d.boundary = WallKind::Friction;
+  d.friction = 0.5;
+  XpbdSolver solver(s, {0, 0, -9.81}, d, std::move(m));
+  StepContext ctx;
+  ctx.dt = 5e-3;
+  for (int k = 0; k < 200; ++k) solver.project(ctx);  // 1 s
+  const std::vector<Vec3d> x = solver.positions();
+  double lowest = 1;
+  for (int i = 121; i < 242; ++i) lowest = std::min(lowest, x[size_t(i)][2]);
+  return lowest;
+}
+
+TEST(XpbdCloth, SelfCollisionStacksOneSheetOnAnother) {
+  const double with = upper_sheet_rest_height(true), without = upper_sheet_rest_height(false);
+  std::printf("upper sheet's lowest particle: %.4f m with self-collision, %.4f m without (floor contact at 0.015 m)\n",
+              with, without);
+  EXPECT_NEAR(without, 0.015, 1e-6);      // on the floor, through the lower sheet
+  EXPECT_GT(with, 0.015 + 0.9 * 0.015);   // a thickness above the lower sheet
+  EXPECT_LT(with, 0.015 + 1.2 * 0.015);
 }
 
 TEST(XpbdCloth, NonFiniteParticleIsANumericalErrorNamingObjectParticleAndTime) {

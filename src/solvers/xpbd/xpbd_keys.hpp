@@ -37,7 +37,8 @@ struct XpbdObjectSpec {
   double poisson_ratio = 0.3;   // soft bodies, [0, 0.5]; 0.5: incompressible
   double stretch_compliance = 0;     // m/N (distance constraints on the triangle edges)
   double bending_compliance = 1;     // rad^2/J = 1/(N m) (dihedral angle of two triangles sharing an edge)
-  double thickness = 0.005;     // m, distance kept from walls and colliders
+  double thickness = 0.005;     // m, distance kept from walls and colliders (and, with self_collision, between particles)
+  bool self_collision = false;  // cloth: particle-particle collisions within the cloth and with other such cloth
   std::vector<XpbdPin> pins;
 };
 

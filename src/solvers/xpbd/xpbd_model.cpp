@@ -113,6 +113,7 @@ int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, co
   o.tri_begin = static_cast<int>(model.triangles.size());
   o.color = color;
   o.opacity = opacity;
+  o.self_collision = prm.self_collision;
   const size_t nv = mesh.vertices.size();
   std::vector<double> mass(nv, 0.0);
   for (const auto& f : mesh.faces) {

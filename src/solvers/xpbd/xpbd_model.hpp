@@ -30,6 +30,7 @@ struct XpbdObject {
   int tri_begin = 0, tri_end = 0;  // triangle range
   Vec3d color{0.8, 0.8, 0.8};
   double opacity = 0.95;
+  bool self_collision = false;  // cloth: its particles collide with each other (and other such cloth)
 };
 
 struct XpbdModel {
@@ -65,6 +66,7 @@ struct ClothParams {
   double bending_compliance = 1;    // 1/(N m)
   double thickness = 0.005;         // m
   Vec3d velocity{0, 0, 0};          // m/s
+  bool self_collision = false;      // particle-particle collisions at distance thickness
   struct Pin {
     Vec3d point;
     double compliance = 0;

@@ -10,6 +10,7 @@
 #include "kernels/xpbd/diagnostics.hpp"
 #include "kernels/xpbd/integrate.hpp"
 #include "kernels/xpbd/project.hpp"
+#include "kernels/xpbd/self_collision.hpp"
 #include "kernels/xpbd/triangle_gaussians.hpp"
 #include "scene/scene_table.hpp"
 #include "solvers/registry.hpp"
@@ -131,6 +132,22 @@ void XpbdSolver::setup(XpbdModel model) {
     for (int i = 0; i < n; ++i) hc(i) = count[size_t(i)] > 0 ? Real(1) / Real(count[size_t(i)]) : Real(0);
     Kokkos::deep_copy(jacobi_inv_count_, hc);
   }
+  bool any_self = false;
+  for (const XpbdObject& o : model_.objects) any_self = any_self || o.self_collision;
+  if (any_self) {
+    self_flag_ = decltype(self_flag_)("splatsim::xpbd::self_flag", n);
+    rest_ = decltype(rest_)("splatsim::xpbd::rest", n);
+    snapshot_ = decltype(snapshot_)("splatsim::xpbd::snapshot", n);
+    auto hf = Kokkos::create_mirror_view(self_flag_);
+    for (int i = 0; i < n; ++i) hf(i) = 0;
+    for (const XpbdObject& o : model_.objects)
+      for (int i = o.begin; i < o.end; ++i) {
+        hf(i) = o.self_collision ? 1 : 0;
+        if (o.self_collision) max_self_distance_ = std::max(max_self_distance_, hr(i));
+      }
+    Kokkos::deep_copy(self_flag_, hf);
+    Kokkos::deep_copy(rest_, hx);
+  }
   triangles_ = decltype(triangles_)("splatsim::xpbd::triangles", model_.triangles.size());
   auto ht = Kokkos::create_mirror_view(triangles_);
   for (size_t t = 0; t < model_.triangles.size(); ++t)
@@ -143,6 +160,8 @@ std::size_t XpbdSolver::device_bytes() const {
   for (const XpbdHostConstraints& s : model_.constraints)
     b += static_cast<std::size_t>(s.size()) * (s.arity * sizeof(int) + (s.num_params + 2 * s.rows) * sizeof(Real));
   b += jacobi_dx_.span() * sizeof(Real) + jacobi_inv_count_.span() * sizeof(Real) + triangles_.span() * sizeof(int);
+  b += self_flag_.span() * sizeof(int) + (rest_.span() + snapshot_.span()) * sizeof(Real) +
+       (cells_.cell.span() + cells_.count.span() + cells_.start.span() + cells_.order.span()) * sizeof(int);
   return b;
 }
 
@@ -172,6 +191,30 @@ void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2, bool first) {
   });
 }
 
+// Bins the particles on a grid over their bounding box with cells no smaller than the largest
+// collision distance (coarser when the box would need more than 8 cells per particle), then
+// pushes overlapping self-colliding particles apart.
+void XpbdSolver::self_collision(const ExecSpace& exec) {
+  Real lo[3], hi[3];
+  xpbd::bounding_box(exec, particles_.x, lo, hi);
+  const int n = particles_.size();
+  Real h = max_self_distance_;
+  int cells[3];
+  for (int tries = 0; tries < 64; ++tries) {
+    double total = 1;
+    for (int a = 0; a < 3; ++a) {
+      cells[a] = static_cast<int>(std::min<double>((hi[a] - lo[a]) / h, 1e6)) + 1;
+      total *= cells[a];
+    }
+    if (total <= 8.0 * n + 64) break;
+    h *= Real(1.25);
+  }
+  const spatial::CellGrid<Real> g = spatial::make_cell_grid<Real>(lo, h, cells);
+  Kokkos::deep_copy(exec, snapshot_, particles_.x);
+  spatial::build_cell_list(exec, snapshot_, 0, n, g, cells_);
+  xpbd::self_collide(exec, particles_, rest_, self_flag_, snapshot_, cells_, g);
+}
+
 void XpbdSolver::project(const StepContext& ctx) {
   const ExecSpace& exec = ctx.exec;
   const Real h = Real(ctx.dt / settings_.substeps);
@@ -182,6 +225,7 @@ void XpbdSolver::project(const StepContext& ctx) {
     xpbd::predict(exec, particles_, h, gravity_);
     for (int it = 0; it < settings_.iterations; ++it) {
       sweep(exec, inv_h2, it == 0);
+      if (self_flag_.extent(0) > 0) self_collision(exec);
       xpbd::collide_walls(exec, particles_, lo_, hi_, wall_response_, wall_friction_);
       for (const MpmCollider& col : colliders_) {
         const int response = col.wall == mpm::kWallSticky ? xpbd::kSticky
@@ -412,6 +456,7 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
     p.bending_compliance = spec.bending_compliance;
     p.thickness = spec.thickness;
     p.velocity = o.velocity;
+    p.self_collision = spec.self_collision;
     for (const XpbdPin& pin : spec.pins) p.pins.push_back({pin.point, pin.compliance});
     add_cloth(model, o.name, mesh, p, o.color, o.opacity);
   }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "backends/exec_space.hpp"
+#include "kernels/spatial/cell_list.hpp"
 #include "kernels/xpbd/state.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
@@ -72,6 +73,13 @@ class XpbdSolver final : public Solver {
   Kokkos::View<Real* [3], Device> jacobi_dx_;      // Jacobi only
   Kokkos::View<Real*, Device> jacobi_inv_count_;  // Jacobi only: 1 / constraints per particle
   Kokkos::View<int* [3], Device> triangles_;
+  // Self-collision (allocated only when an object asks for it): per particle its flag, rest
+  // position, a snapshot of the positions, and the cell list over their bounding box.
+  Kokkos::View<int*, Device> self_flag_;
+  Kokkos::View<Real* [3], Device> rest_, snapshot_;
+  spatial::CellList<Device> cells_;
+  Real max_self_distance_ = 0;  // m, the largest (r_i + r_j) / 2
+  void self_collision(const ExecSpace& exec);
   Real max_v2_ = 0;
   Real min_radius_ = 0;
   double last_h_ = 0;  // s, the last XPBD substep
