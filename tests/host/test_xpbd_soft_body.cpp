@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "assets/mesh.hpp"
 #include "solvers/xpbd/xpbd_solver.hpp"
 #include "support/scene_world.hpp"
 
@@ -246,6 +247,58 @@ TEST(XpbdSoftBody, NeoHookeanCubeCompressedTenPercentCarriesTheAnalyticForce) {
               expected, (fz - expected) / expected, worst);
   EXPECT_NEAR(fz, expected, 0.05 * expected);
   EXPECT_LT(worst, 1e-4);
+}
+
+}  // namespace
+}  // namespace splatsim
+
+namespace splatsim {
+namespace {
+
+// A closed mesh (the low-resolution Stanford bunny, scaled to ~0.2 m) becomes a soft body: the
+// lattice cells whose centres are inside its SDF, six tets each; the tets' volume approximates the
+// mesh's (voxelised at ~1.4 cm), and with poisson_ratio = 0.5 the bunny keeps it through a drop.
+TEST(XpbdSoftBody, ClosedMeshIsCutOutOfTheLatticeAndKeepsItsVolume) {
+  const std::string text = R"([simulation]
+duration = 0.4
+max_dt = 0.005
+
+[domain]
+min = [-0.3, -0.3, 0]
+max = [0.3, 0.3, 0.5]
+
+[xpbd]
+substeps = 10
+damping = 2
+
+[[object]]
+name = "bunny"
+solver = "xpbd"
+kind = "soft_body"
+shape = "mesh"
+file = ")" + std::string(SPLATSIM_SHARED_DIR) + R"(/data/meshes/bullet3_bunny_lowres.obj"
+scale = 0.1
+center = [0, 0, 0.15]
+resolution = [8, 11, 15]
+youngs_modulus = 3e4
+poisson_ratio = 0.5
+thickness = 0.002
+)";
+  test::SceneWorld w(text);
+  XpbdSolver& s = w.solver<XpbdSolver>("xpbd");
+  const XpbdModel& m = s.model();
+  const double v_mesh = std::fabs(mesh_volume(w.assets.object_meshes[0]->mesh));
+  const double v0 = total_volume(m, m.x);
+  std::printf("bunny: %d particles, %zu tets, %zu surface triangles, tet volume %.3e m^3, mesh %.3e m^3\n",
+              m.particle_count(), m.tets.size(), m.triangles.size(), v0, v_mesh);
+  EXPECT_GT(m.tets.size(), 300u);
+  EXPECT_NEAR(v0, v_mesh, 0.2 * v_mesh);  // a lattice of ~1.4 cm cells cut by cell centres
+  w.world->advance_to(0.4);                // falls 0.05 m onto the floor and squashes
+  const std::vector<Vec3d> x = s.positions();
+  double lowest = 1;
+  for (const Vec3d& p : x) lowest = std::min(lowest, p[2]);
+  EXPECT_LT(lowest, 0.0021);  // it reached the floor
+  EXPECT_NEAR(total_volume(m, x), v0, 0.01 * v0);
 }
 
 }  // namespace

@@ -56,13 +56,18 @@ void parse_soft_body(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
   for (const char* k : {"stretch_compliance", "bending_compliance", "pin", "self_collision"})
     if (t.has(k)) t.fail(k, "only allowed for kind = \"cloth\"");
   const std::string shape = t.required_string("shape");
-  t.check(shape == "box", "shape", "must be \"box\" for kind = \"soft_body\" (a lattice of tetrahedra), got \"" + shape + "\"");
-  for (const char* k : {"file", "scale", "rotation"})
-    if (t.has(k)) t.fail(k, "not allowed for a soft-body box (box takes: center, size, resolution)");
-  o.shape.kind = ShapeKind::Box;
-  o.shape.center = t.required_vec3("center");
-  o.shape.size = t.required_vec3("size");
-  for (double e : o.shape.size) t.check(e > 0, "size", "every edge must be > 0, got " + fmt_number(e));
+  t.check(shape == "box" || shape == "mesh", "shape",
+          "must be \"box\" or \"mesh\" for kind = \"soft_body\" (a lattice of tetrahedra), got \"" + shape + "\"");
+  if (shape == "mesh") {
+    parse_object_shape(t, o.shape);  // a closed mesh: the lattice cells inside it
+  } else {
+    for (const char* k : {"file", "scale", "rotation"})
+      if (t.has(k)) t.fail(k, "not allowed for a soft-body box (box takes: center, size, resolution)");
+    o.shape.kind = ShapeKind::Box;
+    o.shape.center = t.required_vec3("center");
+    o.shape.size = t.required_vec3("size");
+    for (double e : o.shape.size) t.check(e > 0, "size", "every edge must be > 0, got " + fmt_number(e));
+  }
   const Vec3d r = t.required_vec3("resolution");
   for (int a = 0; a < 3; ++a) {
     t.check(r[a] == std::floor(r[a]) && r[a] >= 2 && r[a] <= 512, "resolution", "must be whole numbers of particles in [2, 512]");

@@ -190,6 +190,12 @@ int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, co
 
 int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
                   const SoftBodyParams& prm, const Vec3d& color, double opacity) {
+  const std::vector<std::uint8_t> all(size_t(res[0] - 1) * size_t(res[1] - 1) * size_t(res[2] - 1), 1);
+  return add_soft_body(model, name, center, size, res, all, prm, color, opacity);
+}
+
+int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                  const std::vector<std::uint8_t>& keep, const SoftBodyParams& prm, const Vec3d& color, double opacity) {
   const int obj = static_cast<int>(model.objects.size());
   XpbdObject o;
   o.name = name;
@@ -199,16 +205,28 @@ int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center
   o.tet_begin = static_cast<int>(model.tets.size());
   o.color = color;
   o.opacity = opacity;
-  auto id = [&](int i, int j, int k) { return o.begin + (i * res[1] + j) * res[2] + k; };
+  // Lattice vertices used by a kept cell get particles, in lattice order.
+  const auto vertex = [&](int i, int j, int k) { return (i * res[1] + j) * res[2] + k; };
+  const auto cell_of = [&](int i, int j, int k) { return size_t((i * (res[1] - 1) + j) * (res[2] - 1) + k); };
+  std::vector<int> particle(size_t(res[0]) * size_t(res[1]) * size_t(res[2]), -1);
+  for (int i = 0; i + 1 < res[0]; ++i)
+    for (int j = 0; j + 1 < res[1]; ++j)
+      for (int k = 0; k + 1 < res[2]; ++k)
+        if (keep[cell_of(i, j, k)])
+          for (int c = 0; c < 8; ++c) particle[size_t(vertex(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)))] = 0;
   std::vector<Vec3d> pos;
   for (int i = 0; i < res[0]; ++i)
     for (int j = 0; j < res[1]; ++j)
       for (int k = 0; k < res[2]; ++k) {
+        if (particle[size_t(vertex(i, j, k))] < 0) continue;
+        particle[size_t(vertex(i, j, k))] = o.begin + static_cast<int>(pos.size());
         const int ijk[3] = {i, j, k};
         Vec3d p{};
         for (int a = 0; a < 3; ++a) p[a] = center[a] + size[a] * (double(ijk[a]) / (res[a] - 1) - 0.5);
         pos.push_back(p);
       }
+  if (pos.empty()) throw std::runtime_error("soft body '" + name + "': no lattice cell is inside");
+  auto id = [&](int i, int j, int k) { return particle[size_t(vertex(i, j, k))]; };
   // Kuhn subdivision: one tet per path from corner (0,0,0) to (1,1,1) along the axes.
   const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
   std::vector<double> mass(pos.size(), 0.0);
@@ -224,6 +242,7 @@ int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center
     for (int j = 0; j + 1 < res[1]; ++j)
       for (int k = 0; k + 1 < res[2]; ++k)
         for (const auto& pm : perms) {
+          if (!keep[cell_of(i, j, k)]) break;
           int c[3] = {i, j, k};
           std::array<int, 4> t{};
           t[0] = id(c[0], c[1], c[2]);

@@ -3,6 +3,7 @@
 // constraints per type (in the order of XpbdConstraints), triangles for the export, objects.
 // Built from the scene (build_xpbd_model) or in code (tests, bench). Host only: no Kokkos.
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,11 @@ struct SoftBodyParams {
 // The boundary faces become the object's triangles (export). Returns the object's index.
 int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
                   const SoftBodyParams& params, const Vec3d& color, double opacity);
+// The same over the lattice cells with keep[cell] != 0 only (cell (i, j, k) of the
+// (res[0]-1) x (res[1]-1) x (res[2]-1) cells at index (i (res[1]-1) + j) (res[2]-1) + k), with a
+// particle for every lattice vertex a kept cell uses: a closed mesh cut out of its bounding box.
+int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                  const std::vector<std::uint8_t>& keep, const SoftBodyParams& params, const Vec3d& color, double opacity);
 
 // Greedy graph colouring of every constraint set (constraints sharing a particle get different
 // colours), then a stable sort by colour; fills colour_start. Deterministic.

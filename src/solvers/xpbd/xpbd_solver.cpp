@@ -9,6 +9,7 @@
 #include "kernels/xpbd/collision.hpp"
 #include "kernels/xpbd/diagnostics.hpp"
 #include "kernels/xpbd/integrate.hpp"
+#include "kernels/xpbd/lattice_inside.hpp"
 #include "kernels/xpbd/project.hpp"
 #include "kernels/xpbd/self_collision.hpp"
 #include "kernels/xpbd/triangle_gaussians.hpp"
@@ -432,14 +433,42 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
     const std::string key = "object[" + std::to_string(id) + "]";
     const Aabb dom{scene.domain.min, scene.domain.max};
     if (spec.kind == "soft_body") {
-      if (!dom.contains(o.shape.bounds())) throw SceneError(o.loc, key + ".center", "the soft body is not inside the domain");
+      const bool from_mesh = o.shape.kind == ShapeKind::Mesh;
+      const Aabb box = from_mesh ? mesh_bounds(assets.object_meshes.at(size_t(id))->mesh) : o.shape.bounds();
+      if (!dom.contains(box)) throw SceneError(o.loc, key + ".center", "the soft body is not inside the domain");
       SoftBodyParams p;
       p.density = spec.density;
       p.youngs_modulus = spec.youngs_modulus;
       p.poisson_ratio = spec.poisson_ratio;
       p.thickness = spec.thickness;
       p.velocity = o.velocity;
-      add_soft_body(model, o.name, o.shape.center, o.shape.size, spec.resolution, p, o.color, o.opacity);
+      if (!from_mesh) {
+        add_soft_body(model, o.name, o.shape.center, o.shape.size, spec.resolution, p, o.color, o.opacity);
+        continue;
+      }
+      // A closed mesh: the lattice over its bounding box, cells whose centre is inside its SDF.
+      Vec3d centre, size;
+      Real lo[3], h[3];
+      int cells[3];
+      double spacing = 1e30;
+      for (int a = 0; a < 3; ++a) {
+        centre[a] = 0.5 * (box.lo[a] + box.hi[a]);
+        size[a] = box.hi[a] - box.lo[a];
+        lo[a] = Real(box.lo[a]);
+        cells[a] = spec.resolution[a] - 1;
+        h[a] = Real(size[a] / cells[a]);
+        spacing = std::min(spacing, double(h[a]));
+      }
+      const auto sdf = make_shape_sdf(o.shape, assets.object_meshes.at(size_t(id)).get(), 0, 0.5 * spacing);
+      Kokkos::View<unsigned char*, Device> inside("splatsim::xpbd::lattice_inside", size_t(cells[0]) * cells[1] * cells[2]);
+      xpbd::lattice_cells_inside(ExecSpace(), sdf, lo, h, cells, inside);
+      auto hin = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), inside);
+      std::vector<std::uint8_t> keep(hin.data(), hin.data() + hin.extent(0));
+      std::size_t kept = 0;
+      for (std::uint8_t k : keep) kept += k;
+      if (kept == 0)
+        throw SceneError(o.loc, key + ".resolution", "no lattice cell of the soft body lies inside the mesh " + o.shape.file + " (a finer resolution?)");
+      add_soft_body(model, o.name, centre, size, spec.resolution, keep, p, o.color, o.opacity);
       continue;
     }
     TriMesh mesh;
