@@ -10,7 +10,7 @@ DEPS="${SPLATSIM_DEPS:-$HOME/.cache/splatsim}"
 KOKKOS_PREFIX="$DEPS/kokkos-3.4.1-openmp"
 PKGS=(cmake g++ make pkg-config libeigen3-dev libhdf5-dev libembree-dev
       libgtest-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev dpkg-dev clang-14 libclang-rt-14-dev llvm-14 libassimp-dev
-      libtinyxml2-dev libmujoco-dev liburdfdom-dev)
+      libtinyxml2-dev libmujoco-dev liburdfdom-dev libpng-dev ffmpeg)
 
 log() { echo "[setup] $*" >&2; }
 

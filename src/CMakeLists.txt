@@ -48,8 +48,9 @@ list(REMOVE_ITEM SPLATSIM_CORE_SOURCES ${SPLATSIM_HOST_SOURCES})
 
 add_library(splatsim_host OBJECT ${SPLATSIM_HOST_SOURCES})
 target_include_directories(splatsim_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(PNG REQUIRED)  # src/io/png_image.cpp (Debian libpng-dev)
 target_link_libraries(splatsim_host PUBLIC Eigen3::Eigen hdf5::hdf5 PkgConfig::TOMLPP
-                      nlohmann_json::nlohmann_json assimp::assimp)
+                      nlohmann_json::nlohmann_json assimp::assimp PNG::PNG)
 # With nvcc_wrapper as CMAKE_CXX_COMPILER (the cuda preset) these go straight to its host compiler.
 # With a plain host compiler and Kokkos' launch-compiler rule, they are not launched through
 # nvcc_wrapper anyway, as they do not link Kokkos.

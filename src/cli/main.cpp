@@ -1,4 +1,5 @@
 // splatsim command line: run, plan, info. Exit codes: 0 ok, 2 bad input, 3 numerical failure.
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "assets/sdf_cache.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
+#include "render/preview.hpp"
 #include "world/run.hpp"
 
 using namespace splatsim;
@@ -80,6 +82,17 @@ int cmd_info(const std::string& path, bool json) {
   std::cout << (json ? mesh_info_json(info) : format_mesh_info(info)) << "\n";
   return kExitOk;
 }
+int cmd_render(const PreviewOptions& opt) {
+  const PreviewResult r = render_preview(opt);
+  std::cout << "splatsim: rendered " << r.frames << " frames to " << std::filesystem::absolute(r.png_dir).string()
+            << "/frame_*.png";
+  if (!r.video.empty())
+    std::cout << " and " << std::filesystem::absolute(r.video).string() << " (" << r.fps << " fps)";
+  else
+    std::cout << " (no video: " << r.video_note << ")";
+  std::cout << " in " << r.seconds << " s\n";
+  return kExitOk;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -102,6 +115,20 @@ int main(int argc, char** argv) {
   info->add_option("file", file, "File to describe")->required();
   info->add_flag("--json", json, "Machine-readable output");
 
+  PreviewOptions preview;
+  std::string size;
+  bool no_video = false;
+  CLI::App* render = app.add_subcommand(
+      "render", "Rasterize a run's frames (3D Gaussian Splatting) to RUN_DIR/preview/frame_*.png and preview.mp4 (with ffmpeg)");
+  render->add_option("run_dir", preview.run_dir, "Output folder of splatsim run")->required();
+  render->add_option("--camera", preview.camera,
+                     "px,py,pz,lx,ly,lz[,fov_deg]: camera position and look-at point (m), vertical field of view (degrees); "
+                     "default: the scene's [camera], else framed on the Gaussians");
+  render->add_option("--size", size, "WIDTHxHEIGHT in pixels (default: [camera] width and height, else 1280x720)");
+  render->add_option("--scene", preview.scene_path, "Scene file for [camera] and fps (default: the one in summary.json)");
+  render->add_flag("--no-video", no_video, "PNG frames only");
+  render->add_flag("--quiet", quiet, "No progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -117,6 +144,21 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(scene_path, out_dir, quiet);
     if (*plan) return cmd_plan(scene_path, json);
     if (*info) return cmd_info(file, json);
+    if (*render) {
+      if (!size.empty()) {
+        int w = 0, h = 0;
+        char x = 0, extra = 0;
+        if (std::sscanf(size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 16 || h < 16 || w > 8192 ||
+            h > 8192)
+          throw InputError("--size: '" + size + "' is not WIDTHxHEIGHT with 16..8192 pixels each");
+        preview.width = w;
+        preview.height = h;
+      }
+      preview.video = !no_video;
+      preview.progress = quiet ? nullptr : &std::cout;
+      preview.warnings = &std::cerr;
+      return cmd_render(preview);
+    }
   } catch (const InputError& e) {
     std::cerr << "splatsim: error: " << e.what() << "\n";
     return kExitBadInput;

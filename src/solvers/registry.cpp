@@ -1,6 +1,7 @@
 #include "solvers/registry.hpp"
 
 #include "couplers/registry.hpp"
+#include "render/camera_keys.hpp"
 
 #include <stdexcept>
 
@@ -38,6 +39,7 @@ void register_builtin_scene_keys(KeyRegistry& keys) {
   for (const CouplerInfo& c : CouplerRegistry::builtin().all())
     if (c.scene_keys) c.scene_keys(keys);
   for (const NotBuiltSolver& s : SolverRegistry::builtin().not_built()) keys.add_not_built(s);
+  register_camera_keys(keys);  // [camera]: the preview renderer's (src/render/)
 }
 
 void SolverRegistry::add(SolverInfo info) {

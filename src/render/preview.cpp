@@ -1,0 +1,162 @@
+#include "render/preview.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/errors.hpp"
+#include "io/png_image.hpp"
+#include "io/ply_gaussians.hpp"
+#include "render/camera_keys.hpp"
+#include "render/splat_rasterizer.hpp"
+#include "scene/scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace splatsim {
+
+void parse_camera_option(const std::string& text, CameraSpec& spec) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(x))
+      throw InputError("--camera: '" + item + "' is not a number (want px,py,pz,lx,ly,lz[,fov_deg])");
+    v.push_back(x);
+  }
+  if (v.size() != 6 && v.size() != 7)
+    throw InputError("--camera: " + std::to_string(v.size()) + " numbers given, want px,py,pz,lx,ly,lz[,fov_deg]");
+  spec.position = {v[0], v[1], v[2]};
+  spec.look_at = {v[3], v[4], v[5]};
+  if (v.size() == 7) {
+    if (!(v[6] > 0 && v[6] < 180)) throw InputError("--camera: fov_deg must be in (0, 180)");
+    spec.fov_deg = v[6];
+  }
+  spec.has_position = true;
+  make_pinhole(spec);  // throws for a degenerate camera
+}
+
+namespace {
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+bool have_program(const char* name) {
+  return std::system(("command -v " + std::string(name) + " >/dev/null 2>&1").c_str()) == 0;
+}
+}  // namespace
+
+PreviewResult render_preview(const PreviewOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path run(opt.run_dir);
+  const fs::path ply = run / "ply";
+  if (!fs::is_directory(ply)) throw InputError(opt.run_dir + ": no ply/ folder (not the output folder of splatsim run?)");
+  std::vector<fs::path> frames;
+  for (const auto& e : fs::directory_iterator(ply)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.rfind("frame_", 0) == 0 && e.path().extension() == ".ply") frames.push_back(e.path());
+  }
+  std::sort(frames.begin(), frames.end());
+  if (frames.empty()) throw InputError(ply.string() + ": no frame_*.ply files");
+
+  // The scene gives the camera table and the frame rate.
+  Scene scene;
+  bool have_scene = false;
+  std::string scene_path = opt.scene_path;
+  if (scene_path.empty() && fs::exists(run / "summary.json")) {
+    try {
+      std::ifstream in(run / "summary.json");
+      const nlohmann::json j = nlohmann::json::parse(in);
+      if (j.contains("scene") && j["scene"].is_string()) scene_path = j["scene"].get<std::string>();
+    } catch (const std::exception& e) {
+      if (opt.warnings) *opt.warnings << "splatsim: warning: " << (run / "summary.json").string() << ": " << e.what() << "\n";
+    }
+    if (!scene_path.empty()) {
+      try {
+        scene = load_scene(scene_path);
+        have_scene = true;
+      } catch (const std::exception& e) {
+        if (opt.warnings)
+          *opt.warnings << "splatsim: warning: the run's scene does not load (" << e.what()
+                        << "); default camera and 30 fps\n";
+      }
+    }
+  } else if (!scene_path.empty()) {
+    scene = load_scene(scene_path);  // given on the command line: bad input is an error
+    have_scene = true;
+  }
+
+  PreviewResult r;
+  CameraSpec cam = have_scene ? camera_spec(scene) : CameraSpec{};
+  if (opt.width > 0) cam.width = opt.width;
+  if (opt.height > 0) cam.height = opt.height;
+  if (!opt.camera.empty()) parse_camera_option(opt.camera, cam);
+  r.fps = have_scene ? scene.sim.fps / std::max(scene.output.every, 1) : 30.0;
+
+  GaussianCloud background;
+  const bool has_static = fs::exists(ply / "static.ply");
+  if (has_static) background = read_gaussian_ply((ply / "static.ply").string());
+  const fs::path out = run / "preview";
+  fs::create_directories(out);
+  r.png_dir = out.string();
+
+  SplatRasterizer raster;
+  const float black[3] = {0, 0, 0};
+  double render_s = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto f0 = std::chrono::steady_clock::now();
+    const GaussianCloud moving = read_gaussian_ply(frames[i].string());
+    std::vector<const GaussianCloud*> clouds;
+    if (has_static) clouds.push_back(&background);
+    clouds.push_back(&moving);
+    if (i == 0 && !cam.has_position) cam = frame_on_bounds(cam, clouds);
+    raster.upload(clouds);
+    const RenderedImage img = raster.render(make_pinhole(cam), black);
+    const fs::path png = out / (frames[i].stem().string() + ".png");
+    write_png_rgb8(png.string(), img.width, img.height, to_rgb8(img.rgb));
+    ++r.frames;
+    render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
+    if (opt.progress) {
+      const double eta = render_s / r.frames * static_cast<double>(frames.size() - r.frames);
+      *opt.progress << "render " << r.frames << "/" << frames.size() << "  " << img.width << "x" << img.height << "  "
+                    << raster.stats().gaussians << " Gaussians  " << std::fixed << std::setprecision(2)
+                    << render_s / r.frames << " s/frame  ETA " << std::setprecision(1) << eta << " s\n"
+                    << std::defaultfloat << std::setprecision(6) << std::flush;
+    }
+  }
+  r.camera = cam;
+
+  if (!opt.video) {
+    r.video_note = "--no-video";
+  } else if (!have_program("ffmpeg")) {
+    r.video_note = "ffmpeg is not installed";
+  } else {
+    const fs::path mp4 = out / "preview.mp4";
+    std::ostringstream cmd;
+    cmd << "ffmpeg -y -loglevel error -framerate " << std::setprecision(10) << r.fps << " -pattern_type glob -i "
+        << shell_quote((out / "frame_*.png").string())
+        << " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -crf 20 " << shell_quote(mp4.string())
+        << " </dev/null";
+    if (std::system(cmd.str().c_str()) == 0)
+      r.video = mp4.string();
+    else
+      r.video_note = "ffmpeg failed: " + cmd.str();
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace splatsim

@@ -1,0 +1,38 @@
+#pragma once
+// `splatsim render RUN_DIR`: every ply/frame_*.ply of a run (with ply/static.ply, the background,
+// when present) rasterized to RUN_DIR/preview/frame_*.png, and RUN_DIR/preview/preview.mp4 when
+// the ffmpeg program is on PATH.
+#include <iosfwd>
+#include <string>
+
+#include "render/camera.hpp"
+
+namespace splatsim {
+
+struct PreviewOptions {
+  std::string run_dir;
+  std::string scene_path;   // empty: summary.json's "scene" (if it still loads; else defaults)
+  std::string camera;       // --camera "px,py,pz,lx,ly,lz[,fov_deg]"; empty: [camera] or framed
+  int width = 0, height = 0;  // > 0: override the size
+  bool video = true;
+  std::ostream* progress = nullptr;  // one line per frame with ETA
+  std::ostream* warnings = nullptr;
+};
+
+struct PreviewResult {
+  int frames = 0;
+  std::string png_dir;
+  std::string video;        // empty when none was made
+  std::string video_note;   // why not, when none was made
+  double fps = 30;
+  CameraSpec camera;
+  double seconds = 0;       // wall time of the whole command
+};
+
+// Throws InputError (exit 2) for a folder with no frames, an unreadable .ply, a bad --camera.
+PreviewResult render_preview(const PreviewOptions& options);
+
+// "px,py,pz,lx,ly,lz" or with a seventh value fov_deg; throws InputError naming --camera.
+void parse_camera_option(const std::string& text, CameraSpec& spec);
+
+}  // namespace splatsim
