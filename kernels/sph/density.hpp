@@ -41,10 +41,9 @@ T density_and_factor(const Exec& exec, const Particles<T, Device>& p, const Smoo
           const T len = kmath::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
           const T mj = mass(j);
           r += mj * K.W(len);
-          const T g = K.grad_factor(len);
-          gw(i, k) = g;
+          const T gf = mj * K.grad_factor(len);
+          gw(i, k) = gf;
           if (with_factor) {
-            const T gf = mj * g;
             for (int a = 0; a < 3; ++a) G[a] += gf * d[a];
             sum2 += gf * gf * len * len / mj;
           }

@@ -24,7 +24,6 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
                      int min_neighbours) {
   const auto x = p.x;
   const auto v = p.v;
-  const auto mass = p.mass;
   const auto rho = p.rho;
   const auto rho0 = p.rho0;
   const auto gpsi = p.gpsi;
@@ -46,7 +45,7 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
         for (int k = 0; k < c; ++k) {
           const int j = nbr(i, k);
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T gf = mass(j) * gw(i, k);
+          const T gf = gw(i, k);
           e += gf * ((vi[0] - v(j, 0)) * d[0] + (vi[1] - v(j, 1)) * d[1] + (vi[2] - v(j, 2)) * d[2]);
         }
         T out;
@@ -66,14 +65,13 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
   return n > 0 ? double(sum) / kErrorScale / double(n) : 0.0;
 }
 
-// One Jacobi sweep: pi_i = err_i alpha_i scale (scale omega/dt for the divergence solve,
+// One Jacobi sweep (err is overwritten): pi_i = err_i alpha_i scale (scale omega/dt for the divergence solve,
 // omega/dt^2 for the density solve, omega the relaxation), the velocity change above, and acc_i += pi_i.
 template <class Exec, class T, class Device>
 void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const SmoothingKernel<T>& K, T dt, T scale,
                     const Kokkos::View<T*, Device>& acc) {
   const auto x = p.x;
   const auto v = p.v;
-  const auto mass = p.mass;
   const auto rho0 = p.rho0;
   const auto gpsi = p.gpsi;
   const auto err = p.err;
@@ -81,23 +79,30 @@ void pressure_sweep(const Exec& exec, const Particles<T, Device>& p, const Smoot
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
   const auto gw = p.gw;
+  (void)K;
+  // err becomes this sweep's pressure increment pi_i (density_error refills it afterwards).
+  Kokkos::parallel_for(
+      "splatsim::sph::pressure_increment", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
+        const T pii = err(i) * alpha(i) * scale;
+        err(i) = pii;
+        acc(i) += pii;
+      });
   Kokkos::parallel_for(
       "splatsim::sph::pressure_sweep", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
-        const T pii = err(i) * alpha(i) * scale;
+        const T pii = err(i);
         const T xi[3] = {x(i, 0), x(i, 1), x(i, 2)};
         T dv[3] = {T(0), T(0), T(0)};
         const int c = count(i);
         for (int k = 0; k < c; ++k) {
           const int j = nbr(i, k);
-          const T pij = pii + err(j) * alpha(j) * scale;
+          const T pij = pii + err(j);
           if (pij == T(0)) continue;
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T f = pij * mass(j) * gw(i, k);
+          const T f = pij * gw(i, k);
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
         const T b = T(kMirror) * rho0(i) * pii;
         for (int a = 0; a < 3; ++a) v(i, a) -= dt * (dv[a] + b * gpsi(i, a));
-        acc(i) += pii;
       });
 }
 
@@ -107,7 +112,6 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
                     const Kokkos::View<T*, Device>& pv) {
   const auto x = p.x;
   const auto v = p.v;
-  const auto mass = p.mass;
   const auto rho0 = p.rho0;
   const auto gpsi = p.gpsi;
   const auto nbr = p.nbr;
@@ -124,7 +128,7 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
           const T pij = pii + factor * pv(j);
           if (pij == T(0)) continue;
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
-          const T f = pij * mass(j) * gw(i, k);
+          const T f = pij * gw(i, k);
           for (int a = 0; a < 3; ++a) dv[a] += f * d[a];
         }
         const T b = T(kMirror) * rho0(i) * pii;

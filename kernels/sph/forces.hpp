@@ -32,7 +32,6 @@ void accelerations(const Exec& exec, const Particles<T, Device>& p, const Object
   const auto x = p.x;
   const auto v = p.v;
   const auto acc = p.a;
-  const auto mass = p.mass;
   const auto rho = p.rho;
   const auto rho0 = p.rho0;
   const auto pi = p.pi;
@@ -55,7 +54,7 @@ void accelerations(const Exec& exec, const Particles<T, Device>& p, const Object
           const int j = nbr(i, k);
           const T d[3] = {xi[0] - x(j, 0), xi[1] - x(j, 1), xi[2] - x(j, 2)};
           const T r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-          const T gf = gw(i, k) * mass(j);  // m_j grad W_ij = gf d
+          const T gf = gw(i, k);  // m_j grad W_ij = gf d
           T s = T(0);
           if (viscous) {
             const T muj = mu(obj(j));

@@ -29,8 +29,8 @@ struct Particles {
   Kokkos::View<T* [3], Device> gpsi; // its gradient, 1/m
   Kokkos::View<int*, Device> nbr_count;   // fluid neighbours within h (self excluded)
   Kokkos::View<int**, Kokkos::LayoutRight, Device> nbr;  // their indices, nbr_count(i) of each row
-  // Per neighbour of this substep: grad W(x_i - x_j) / (x_i - x_j), 1/m^5 (filled with the
-  // density, so the solves' sweeps take no square root or kernel branch per pair).
+  // Per neighbour of this substep: m_j grad W(x_i - x_j) / (x_i - x_j), kg/m^5 (filled with the
+  // density, so the solves' sweeps take no square root, kernel branch or mass load per pair).
   Kokkos::View<T**, Kokkos::LayoutRight, Device> gw;
   int size() const { return static_cast<int>(x.extent(0)); }
 };
