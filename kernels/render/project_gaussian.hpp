@@ -6,8 +6,12 @@
 //                                               rotation, J the Jacobian of the perspective map
 //                                               at the mean; 0.3 px^2 is the low-pass filter)
 // J's x/z and y/z are clamped to 1.3x the half field of view as the reference code does, so
-// Gaussians far off-screen do not blow up. The conic is Sigma'^-1; the radius is 3 sigma of the
-// larger eigenvalue (pixels); the tile rectangle is every tile that radius box touches.
+// Gaussians far off-screen do not blow up. The conic is Sigma'^-1. Extent: blending skips
+// alpha = o exp(-q/2) < 1/255 (q = d^T Sigma'^-1 d), so only q <= 2 ln(255 o) can show; the tile
+// rectangle is every tile the bounding box of that ellipse touches (half widths sqrt(2 ln(255 o)
+// Sigma'_xx), sqrt(2 ln(255 o) Sigma'_yy)): tighter than the reference's square 3-sigma box of
+// the larger eigenvalue for elongated or faint Gaussians, and it never cuts a visible part off.
+// A Gaussian with o <= 1/255 is culled.
 #include "kernels/math/rotation.hpp"
 #include "kernels/render/camera.hpp"
 #include "kernels/splat/spherical_harmonics.hpp"
@@ -24,7 +28,7 @@ struct ScreenSplat {
 
 // mean (m), scale (sigmas, m), q (w, x, y, z; normalised here).
 KOKKOS_INLINE_FUNCTION ScreenSplat project_gaussian(const PinholeCamera& cam, const float mean[3], const float scale[3],
-                                                    const Quat<float>& q) {
+                                                    const Quat<float>& q, float opacity) {
   ScreenSplat s{};
   s.visible = false;
   const Vec3<float> t = cam.to_camera(mean[0], mean[1], mean[2]);
@@ -53,18 +57,18 @@ KOKKOS_INLINE_FUNCTION ScreenSplat project_gaussian(const PinholeCamera& cam, co
   s.ca = c / det;
   s.cb = -b / det;
   s.cc = a / det;
-  const float mid = 0.5f * (a + c);
-  const float lambda1 = mid + kmath::sqrt(kmath::max(0.1f, mid * mid - det));
-  const float radius = -kmath::floor(-3.f * kmath::sqrt(lambda1));  // ceil
+  if (!(opacity * 255.f > 1.f)) return s;
+  const float k = 2.f * kmath::log(255.f * opacity);
+  const float rx = kmath::sqrt(k * a), ry = kmath::sqrt(k * c);  // pixels
   s.u = cam.fx * t[0] / tz + cam.cx;
   s.v = cam.fy * t[1] / tz + cam.cy;
   s.depth = tz;
-  if (!(radius > 0.f) || !(radius < 1e6f) || !(s.u > -1e7f && s.u < 1e7f) || !(s.v > -1e7f && s.v < 1e7f)) return s;
+  if (!(rx < 1e6f && ry < 1e6f) || !(s.u > -1e7f && s.u < 1e7f) || !(s.v > -1e7f && s.v < 1e7f)) return s;
   const int ntx = (cam.width + kTileSize - 1) / kTileSize, nty = (cam.height + kTileSize - 1) / kTileSize;
-  s.tx0 = kmath::clamp(static_cast<int>(kmath::floor((s.u - radius) / kTileSize)), 0, ntx);
-  s.tx1 = kmath::clamp(static_cast<int>(kmath::floor((s.u + radius) / kTileSize)) + 1, 0, ntx);
-  s.ty0 = kmath::clamp(static_cast<int>(kmath::floor((s.v - radius) / kTileSize)), 0, nty);
-  s.ty1 = kmath::clamp(static_cast<int>(kmath::floor((s.v + radius) / kTileSize)) + 1, 0, nty);
+  s.tx0 = kmath::clamp(static_cast<int>(kmath::floor((s.u - rx) / kTileSize)), 0, ntx);
+  s.tx1 = kmath::clamp(static_cast<int>(kmath::floor((s.u + rx) / kTileSize)) + 1, 0, ntx);
+  s.ty0 = kmath::clamp(static_cast<int>(kmath::floor((s.v - ry) / kTileSize)), 0, nty);
+  s.ty1 = kmath::clamp(static_cast<int>(kmath::floor((s.v + ry) / kTileSize)) + 1, 0, nty);
   s.visible = s.tx1 > s.tx0 && s.ty1 > s.ty0;
   return s;
 }

@@ -1,13 +1,14 @@
 #include "render/splat_rasterizer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 #include <Kokkos_Sort.hpp>
 
 #include "io/gaussian_cloud.hpp"
-#include "kernels/render/blend_pixel.hpp"
+#include "kernels/render/blend_tile_row.hpp"
 #include "kernels/render/project_gaussian.hpp"
 #include "kernels/render/tile_keys.hpp"
 
@@ -71,7 +72,7 @@ struct Projected {
 // Per Gaussian: footprint, colour for the view direction, tiles touched.
 void project_all(const PinholeCamera& cam, int degree, const Kokkos::View<float* [3], Device>& xyz,
                  const Kokkos::View<float* [3], Device>& scale, const Kokkos::View<float* [4], Device>& rot,
-                 const Kokkos::View<float* [3][16], Device>& sh, Projected& p) {
+                 const Kokkos::View<float*, Device>& opacity, const Kokkos::View<float* [3][16], Device>& sh, Projected& p) {
   const std::size_t n = xyz.extent(0);
   auto uv = p.uv;
   auto conic = p.conic;
@@ -84,7 +85,7 @@ void project_all(const PinholeCamera& cam, int degree, const Kokkos::View<float*
         const float mean[3] = {xyz(g, 0), xyz(g, 1), xyz(g, 2)};
         const float s[3] = {scale(g, 0), scale(g, 1), scale(g, 2)};
         const Quat<float> q{rot(g, 0), rot(g, 1), rot(g, 2), rot(g, 3)};
-        const render::ScreenSplat ss = render::project_gaussian(cam, mean, s, q);
+        const render::ScreenSplat ss = render::project_gaussian(cam, mean, s, q, opacity(g));
         uv(g, 0) = ss.u;
         uv(g, 1) = ss.v;
         conic(g, 0) = ss.ca;
@@ -121,7 +122,13 @@ RenderedImage SplatRasterizer::render(const PinholeCamera& cam, const float back
   p.depth = Kokkos::View<float*, Device>("render_depth", n);
   p.rect = Kokkos::View<int* [4], Device>("render_rect", n);
   p.offsets = Kokkos::View<std::uint64_t*, Device>("render_offsets", n + 1);
-  project_all(cam, degree_, xyz_, scale_, rot_, sh_, p);
+  auto now = [] {
+    Kokkos::fence();
+    return std::chrono::steady_clock::now();
+  };
+  auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+  const auto t0 = now();
+  project_all(cam, degree_, xyz_, scale_, rot_, opacity_, sh_, p);
 
   // Exclusive scan: offsets(g) = first pair slot of Gaussian g, offsets(n) = number of pairs.
   auto offsets = p.offsets;
@@ -138,7 +145,10 @@ RenderedImage SplatRasterizer::render(const PinholeCamera& cam, const float back
         sum += c;
       },
       pairs);
-  stats_ = {n, visible, static_cast<std::size_t>(pairs)};
+  stats_ = RenderStats{};
+  stats_.gaussians = n;
+  stats_.visible = visible;
+  stats_.pairs = static_cast<std::size_t>(pairs);
 
   const TileKeyLayout layout = render::tile_key_layout(std::max<std::size_t>(n, 1), std::max<std::size_t>(tiles, 1));
   if (pairs >= (std::uint64_t(1) << 32))
@@ -158,7 +168,9 @@ RenderedImage SplatRasterizer::render(const PinholeCamera& cam, const float back
               keys(slot++) = layout.make(static_cast<std::uint32_t>(ty * ntx + tx), depth(g), static_cast<std::uint32_t>(g));
         });
   }
+  const auto t1 = now();
   if (pairs > 1) Kokkos::sort(keys);
+  const auto t2 = now();
 
   // Each tile's range [range(t,0), range(t,1)) of the sorted keys; written once per boundary.
   Kokkos::View<std::uint64_t* [2], Device> range("render_tile_range", tiles);
@@ -169,15 +181,32 @@ RenderedImage SplatRasterizer::render(const PinholeCamera& cam, const float back
         if (i + 1 == pairs || layout.tile(keys(i + 1)) != t) range(t, 1) = i + 1;
       });
 
+  // Gather what blending reads into sort order.
+  Kokkos::View<float* [render::kPackedFloats], Kokkos::LayoutRight, Device> packed("render_packed", pairs);
+  {
+    auto uv = p.uv;
+    auto conic = p.conic;
+    auto rgb = p.rgb;
+    auto opacity = opacity_;
+    Kokkos::parallel_for(
+        "render_gather", Kokkos::RangePolicy<ExecSpace>(0, pairs), KOKKOS_LAMBDA(const std::uint64_t i) {
+          const std::uint32_t g = layout.index(keys(i));
+          packed(i, render::kU) = uv(g, 0);
+          packed(i, render::kV) = uv(g, 1);
+          packed(i, render::kConicA) = conic(g, 0);
+          packed(i, render::kConicB) = conic(g, 1);
+          packed(i, render::kConicC) = conic(g, 2);
+          packed(i, render::kOpacity) = opacity(g);
+          packed(i, render::kRed) = rgb(g, 0);
+          packed(i, render::kGreen) = rgb(g, 1);
+          packed(i, render::kBlue) = rgb(g, 2);
+        });
+  }
   Kokkos::View<float** [3], Kokkos::LayoutRight, Device> image("render_image", cam.height, cam.width);
   Kokkos::View<float**, Kokkos::LayoutRight, Device> trans("render_transmittance", cam.height, cam.width);
   const float bg0 = background ? background[0] : 0.f, bg1 = background ? background[1] : 0.f,
               bg2 = background ? background[2] : 0.f;
   const int width = cam.width, height = cam.height;
-  auto uv = p.uv;
-  auto conic = p.conic;
-  auto rgb = p.rgb;
-  auto opacity = opacity_;
   using Team = Kokkos::TeamPolicy<ExecSpace>;
   Kokkos::parallel_for(
       "render_blend_tiles", Team(static_cast<int>(tiles), Kokkos::AUTO),
@@ -185,18 +214,27 @@ RenderedImage SplatRasterizer::render(const PinholeCamera& cam, const float back
         const int t = team.league_rank();
         const int tx = t % ntx, ty = t / ntx;
         const std::uint32_t begin = static_cast<std::uint32_t>(range(t, 0)), end = static_cast<std::uint32_t>(range(t, 1));
-        Kokkos::parallel_for(Kokkos::TeamThreadRange(team, kTileSize * kTileSize), [&](const int k) {
-          const int x = tx * kTileSize + k % kTileSize, y = ty * kTileSize + k / kTileSize;
-          if (x >= width || y >= height) return;
-          const render::PixelResult r =
-              render::blend_pixel(x + 0.5f, y + 0.5f, keys, begin, end, layout, uv, conic, rgb, opacity);
-          image(y, x, 0) = r.rgb[0] + r.transmittance * bg0;
-          image(y, x, 1) = r.rgb[1] + r.transmittance * bg1;
-          image(y, x, 2) = r.rgb[2] + r.transmittance * bg2;
-          trans(y, x) = r.transmittance;
+        // One thread per run of render::kRun pixels of a tile row.
+        constexpr int runs_per_row = kTileSize / render::kRun;
+        Kokkos::parallel_for(Kokkos::TeamThreadRange(team, kTileSize * runs_per_row), [&](const int k) {
+          const int x0 = tx * kTileSize + (k % runs_per_row) * render::kRun, y = ty * kTileSize + k / runs_per_row;
+          if (x0 >= width || y >= height) return;
+          render::PixelResult r[render::kRun];
+          render::blend_run(x0 + 0.5f, y + 0.5f, packed, begin, end, r);
+          for (int j = 0; j < render::kRun && x0 + j < width; ++j) {
+            const int x = x0 + j;
+            image(y, x, 0) = r[j].rgb[0] + r[j].transmittance * bg0;
+            image(y, x, 1) = r[j].rgb[1] + r[j].transmittance * bg1;
+            image(y, x, 2) = r[j].rgb[2] + r[j].transmittance * bg2;
+            trans(y, x) = r[j].transmittance;
+          }
         });
       });
 
+  const auto t3 = now();
+  stats_.project_s = secs(t0, t1);
+  stats_.sort_s = secs(t1, t2);
+  stats_.blend_s = secs(t2, t3);
   RenderedImage out;
   out.width = width;
   out.height = height;

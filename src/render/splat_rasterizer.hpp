@@ -3,7 +3,7 @@
 // execution space: per Gaussian projection, SH colour and culling (kernels/render/
 // project_gaussian.hpp); (tile, depth, index) keys for every tile a Gaussian touches, sorted on
 // the device (Kokkos::sort; unique keys, so the order is a pure function of the input);
-// per 16x16 tile front-to-back blending with early termination (kernels/render/blend_pixel.hpp).
+// per 16x16 tile front-to-back blending with early termination (kernels/render/blend_tile_row.hpp).
 #include <cstdint>
 #include <vector>
 
@@ -25,6 +25,7 @@ struct RenderedImage {
 struct RenderStats {
   std::size_t gaussians = 0, visible = 0;  // uploaded; projected onto at least one tile
   std::size_t pairs = 0;                   // (tile, Gaussian) pairs sorted
+  double project_s = 0, sort_s = 0, blend_s = 0;  // wall time of the phases (fenced)
 };
 
 class SplatRasterizer {
