@@ -75,19 +75,19 @@ struct SlabPressure {
 }  // namespace
 
 // A tank 0.1 x 0.1 m, water 0.2 m deep (r = 5 mm, 2000 particles, DFSPH at its default 0.01 %
-// tolerance, XSPH 0.1 to damp the start-up ringing; slip walls). The pressure (both solves',
-// p = (pi + pi_v) rho^2) averaged over 0.3 ... 0.9 s in 8 slabs against rho0 g (H - z), H from the
-// column's mass. Measured: +8.5 % in the bottom slab, +5.4 to +6.6 % in the six above it, -5.7 % at
-// the free surface: a pressure biased about 6 % high (shorter windows, 0.3 ... 0.5 s, gave +4 to
-// +7 %: the tank still rings at 0.7 % of its potential energy). The bound is 2 %; NOT met,
-// so 10 % is asserted here: the state of the method, not the goal. The start: the fluid starts at
-// rest density with its hydrostatic pressure, yet the largest kinetic energy in the first 0.1 s is
-// 1.5 % of the column's potential energy above the floor (the walls' forces on the first layer do
-// not balance exactly once it moves, and the Jacobi solve leaves layers settling): asserted below
-// 2 %.
+// tolerance, XSPH 0.1 to damp the start-up ringing; slip walls). The pressure written to the
+// state (the constant-density solve's, p = pi rho^2) averaged over 0.3 ... 0.7 s in 8 slabs against
+// rho0 g (H - z), H from the column's mass. Measured: -2.3 to -4.2 % in the six lower slabs (over
+// 0.3 ... 0.9 s: -1.8 to -4.6 %), -5.4 % and, at the free surface, -29 %: about 3 % low, as the
+// lattice's discrete pressure gradient (sum_j V_j x_ji grad W_ij = 1.02 for h = 2 spacings) is
+// 2 % stronger than the continuum's. The bound is 2 %; NOT met, so 6 % is asserted here:
+// the state of the method, not the goal. The start: the fluid starts at rest density with its
+// hydrostatic pressure, yet the largest kinetic energy in the first 0.1 s is 1.5 % of the column's
+// potential energy above the floor (the walls' forces on the first layer do not balance exactly
+// once it moves, and the Jacobi solve leaves layers settling): asserted below 2 %.
 TEST(SphHydrostatic, DfsphTankPressureIsRhoGDepth) {
   const double L = 0.1, H = 0.2, r = 0.005;
-  const SphRun run(tank(L, H, r, "dfsph", 1.0, "", "xsph = 0.1\n"));
+  const SphRun run(tank(L, H, r, "dfsph", 0.7, "", "xsph = 0.1\n"));
   const SphSolver& s = run.sph();
   ASSERT_EQ(s.particle_count(), 10u * 10u * 20u);
   const EnergyBudget e0 = run.world->energy();
@@ -98,17 +98,17 @@ TEST(SphHydrostatic, DfsphTankPressureIsRhoGDepth) {
   }
   run.world->advance_to(0.3);
   SlabPressure slabs;
-  for (int k = 1; k <= 60; ++k) {
+  for (int k = 1; k <= 40; ++k) {
     run.world->advance_to(0.3 + 0.01 * k);
     slabs.add(run, H);
   }
   const double err = slabs.worst(run, L);
   const auto& c = s.solve_counters();
-  std::printf("max kinetic in the first 0.1 s: %.3e J (%.2e of the potential energy), at 0.5 s %.3e J; density error %.2e "
+  std::printf("max kinetic in the first 0.1 s: %.3e J (%.2e of the potential energy), at 0.7 s %.3e J; density error %.2e "
               "after %d iterations, %.2f density iterations per substep\n",
               kinetic_early, kinetic_early / e0.potential, run.world->energy().kinetic, c.last_density_error,
               c.last_density_iterations, double(c.density_iterations) / double(c.substeps));
-  EXPECT_LT(err, 0.10);
+  EXPECT_LT(err, 0.06);
   EXPECT_LE(c.last_density_error, s.settings().density_tolerance);
   EXPECT_EQ(c.unconverged, 0);
   EXPECT_LT(kinetic_early, 0.02 * e0.potential);

@@ -416,18 +416,18 @@ std::vector<double> SphSolver::densities() const {
   return out;
 }
 
-// p = pi rho^2: the equation of state's (WCSPH) pressure, or for DFSPH the pressure both solves
-// applied in the last substep (the density solve's pi plus the divergence solve's pi_v).
+// p = pi rho^2: the equation of state's (WCSPH) pressure, or DFSPH's constant-density pressure
+// (the warm-started pi of the density solve). The divergence solve's pi_v is left out: it only
+// acts where the fluid compresses (its values are never negative), so in a ringing tank its
+// average is a positive bias (+9 % of rho g (H - z) in test_sph_hydrostatic), not a pressure.
 std::vector<double> SphSolver::pressures() const {
   auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.rho);
   auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.pi);
-  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p_.pi_v);
   const std::vector<int> at = export_order();
   std::vector<double> out(at.size());
   for (size_t q = 0; q < at.size(); ++q) {
     const int i = at[q];
-    const double pi = double(hp(i)) + (dfsph_ ? double(hv(i)) : 0.0);
-    out[q] = pi * double(hr(i)) * double(hr(i));
+    out[q] = double(hp(i)) * double(hr(i)) * double(hr(i));
   }
   return out;
 }
