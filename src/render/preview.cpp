@@ -118,22 +118,33 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   double render_s = 0;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const auto f0 = std::chrono::steady_clock::now();
+    auto lap = [](std::chrono::steady_clock::time_point& t) {
+      const auto n = std::chrono::steady_clock::now();
+      const double d = std::chrono::duration<double>(n - t).count();
+      t = n;
+      return d;
+    };
+    auto t = f0;
     const GaussianCloud moving = read_gaussian_ply(frames[i].string());
+    const double read_s = lap(t);
     std::vector<const GaussianCloud*> clouds;
     if (has_static) clouds.push_back(&background);
     clouds.push_back(&moving);
     if (i == 0 && !cam.has_position) cam = frame_on_bounds(cam, clouds);
     raster.upload(clouds);
     const RenderedImage img = raster.render(make_pinhole(cam), black);
+    const double raster_s = lap(t);
     const fs::path png = out / (frames[i].stem().string() + ".png");
     write_png_rgb8(png.string(), img.width, img.height, to_rgb8(img.rgb));
+    const double png_s = lap(t);
     ++r.frames;
     render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
     if (opt.progress) {
       const double eta = render_s / r.frames * static_cast<double>(frames.size() - r.frames);
       *opt.progress << "render " << r.frames << "/" << frames.size() << "  " << img.width << "x" << img.height << "  "
                     << raster.stats().gaussians << " Gaussians  " << std::fixed << std::setprecision(2)
-                    << render_s / r.frames << " s/frame  ETA " << std::setprecision(1) << eta << " s\n"
+                    << render_s / r.frames << " s/frame (this one: read " << read_s << ", render " << raster_s
+                    << ", png " << png_s << ")  ETA " << std::setprecision(1) << eta << " s\n"
                     << std::defaultfloat << std::setprecision(6) << std::flush;
     }
   }
