@@ -79,11 +79,42 @@ void parse_soft_body(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
   t.check(x.poisson_ratio >= 0 && x.poisson_ratio <= 0.5, "poisson_ratio", "must be in [0, 0.5], got " + fmt_number(x.poisson_ratio));
 }
 
+void parse_fluid(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
+  for (const char* k : {"stretch_compliance", "bending_compliance", "pin", "self_collision", "youngs_modulus",
+                        "poisson_ratio", "file", "scale", "rotation", "thickness"})
+    if (t.has(k)) t.fail(k, "not allowed for kind = \"fluid\" (a fluid block takes: center, size, resolution, density, xsph)");
+  const std::string shape = t.required_string("shape");
+  t.check(shape == "box", "shape", "must be \"box\" for kind = \"fluid\", got \"" + shape + "\"");
+  o.shape.kind = ShapeKind::Box;
+  o.shape.center = t.required_vec3("center");
+  o.shape.size = t.required_vec3("size");
+  for (double e : o.shape.size) t.check(e > 0, "size", "every edge must be > 0, got " + fmt_number(e));
+  const Vec3d r = t.required_vec3("resolution");
+  for (int a = 0; a < 3; ++a) {
+    t.check(r[a] == std::floor(r[a]) && r[a] >= 2 && r[a] <= 1024, "resolution", "must be whole numbers of particles in [2, 1024]");
+    x.resolution[a] = static_cast<int>(r[a]);
+  }
+  const double s = o.shape.size[0] / (x.resolution[0] - 1);
+  for (int a = 1; a < 3; ++a)
+    t.check(std::fabs(o.shape.size[a] / (x.resolution[a] - 1) - s) <= 1e-9 * s, "resolution",
+            "must give the same particle spacing along every axis (size / (resolution - 1))");
+  x.density = positive(t, "density", t.number("density", 1000));
+  x.xsph = t.number("xsph", x.xsph);
+  t.check(x.xsph >= 0 && x.xsph <= 1, "xsph", "must be in [0, 1], got " + fmt_number(x.xsph));
+}
+
 Params parse_xpbd_object(const SceneTable& t, ObjectSpec& o, const KeyRegistry&) {
   XpbdObjectSpec x;
-  if (auto k = t.choice("kind", {"cloth", "soft_body"})) x.kind = *k == 0 ? "cloth" : "soft_body";
+  if (auto k = t.choice("kind", {"cloth", "soft_body", "fluid"})) x.kind = *k == 0 ? "cloth" : (*k == 1 ? "soft_body" : "fluid");
+  if (x.kind != "fluid") t.check(!t.has("xsph"), "xsph", "only allowed for kind = \"fluid\"");
   t.check(!t.has("select"), "select", "not allowed for xpbd objects (they come from shape = \"grid\", \"mesh\" or \"box\")");
   t.required("shape");
+  if (x.kind == "fluid") {
+    parse_fluid(t, x, o);
+    o.velocity = t.vec3("velocity").value_or(o.velocity);
+    parse_object_color(t, o);
+    return Params::of(x);
+  }
   if (x.kind == "soft_body") {
     parse_soft_body(t, x, o);
   } else {
@@ -146,7 +177,7 @@ void register_xpbd_keys(KeyRegistry& keys) {
   ObjectKeys o;
   o.solver = "xpbd";
   o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "youngs_modulus",
-                "poisson_ratio", "thickness", "self_collision", "pin"};
+                "poisson_ratio", "thickness", "self_collision", "xsph", "pin"};
   o.keys = {"name", "solver", "shape", "center", "size", "file", "scale", "rotation", "velocity", "color", "opacity"};
   o.keys.insert(o.keys.end(), o.own_keys.begin(), o.own_keys.end());
   o.doc_section = "XPBD objects";

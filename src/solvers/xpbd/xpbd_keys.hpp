@@ -27,7 +27,7 @@ struct XpbdPin {
 
 // What a `solver = "xpbd"` object adds to the common keys.
 struct XpbdObjectSpec {
-  std::string kind = "cloth";   // "cloth" | "soft_body"
+  std::string kind = "cloth";   // "cloth" | "soft_body" | "fluid"
   bool grid = false;            // cloth: shape = "grid" (generated); else shape = "mesh" (o.shape). Soft bodies: shape = "box" (o.shape)
   Vec3d size{1, 1, 0};          // grid: edge lengths along x, y, z (exactly one 0: the grid's normal axis), m
   int resolution[3] = {2, 2, 1};  // grid: particles along x, y, z (1 along the normal axis); soft box: lattice particles per axis
@@ -39,6 +39,7 @@ struct XpbdObjectSpec {
   double bending_compliance = 1;     // rad^2/J = 1/(N m) (dihedral angle of two triangles sharing an edge)
   double thickness = 0.005;     // m, distance kept from walls and colliders (and, with self_collision, between particles)
   bool self_collision = false;  // cloth: particle-particle collisions within the cloth and with other such cloth
+  double xsph = 0.01;           // fluid: XSPH viscosity coefficient
   std::vector<XpbdPin> pins;
 };
 

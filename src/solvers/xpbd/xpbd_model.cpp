@@ -303,6 +303,35 @@ int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center
   return obj;
 }
 
+int add_fluid_block(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                    const FluidParams& prm, const Vec3d& color, double opacity) {
+  const double s = size[0] / (res[0] - 1);
+  for (int a = 1; a < 3; ++a)
+    if (std::fabs(size[a] / (res[a] - 1) - s) > 1e-9 * s)
+      throw std::invalid_argument("fluid '" + name + "': the lattice spacing must be the same along every axis");
+  XpbdObject o;
+  o.name = name;
+  o.kind = "fluid";
+  o.begin = model.particle_count();
+  o.tri_begin = o.tri_end = static_cast<int>(model.triangles.size());
+  o.color = color;
+  o.opacity = opacity;
+  o.spacing = s;
+  o.rest_density = prm.density;
+  o.xsph = prm.xsph;
+  for (int i = 0; i < res[0]; ++i)
+    for (int j = 0; j < res[1]; ++j)
+      for (int k = 0; k < res[2]; ++k) {
+        const int ijk[3] = {i, j, k};
+        Vec3d p{};
+        for (int a = 0; a < 3; ++a) p[a] = center[a] + size[a] * (double(ijk[a]) / (res[a] - 1) - 0.5);
+        model.add_particle(p, prm.velocity, prm.density * s * s * s, 0.5 * s);
+      }
+  o.end = model.particle_count();
+  model.objects.push_back(o);
+  return static_cast<int>(model.objects.size()) - 1;
+}
+
 void colour_constraints(XpbdModel& model) {
   const size_t np = model.x.size();
   for (XpbdHostConstraints& s : model.constraints) {

@@ -25,13 +25,16 @@ struct XpbdHostConstraints {
 
 struct XpbdObject {
   std::string name;
-  std::string kind = "cloth";  // "cloth" | "soft_body"
+  std::string kind = "cloth";  // "cloth" | "soft_body" | "fluid"
   int tet_begin = 0, tet_end = 0;  // soft bodies: their tets in XpbdModel::tets
   int begin = 0, end = 0;          // particle range
   int tri_begin = 0, tri_end = 0;  // triangle range
   Vec3d color{0.8, 0.8, 0.8};
   double opacity = 0.95;
   bool self_collision = false;  // cloth: its particles collide with each other (and other such cloth)
+  double spacing = 0;           // fluid: lattice spacing s, m
+  double rest_density = 0;      // fluid: kg/m^3
+  double xsph = 0;              // fluid: XSPH coefficient
 };
 
 struct XpbdModel {
@@ -104,6 +107,18 @@ int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center
 // particle for every lattice vertex a kept cell uses: a closed mesh cut out of its bounding box.
 int add_soft_body(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
                   const std::vector<std::uint8_t>& keep, const SoftBodyParams& params, const Vec3d& color, double opacity);
+
+struct FluidParams {
+  double density = 1000;   // rest density, kg/m^3
+  double xsph = 0.01;      // XSPH viscosity coefficient c
+  Vec3d velocity{0, 0, 0}; // m/s
+};
+
+// Adds a position-based fluid block: a lattice of res[a] >= 2 particles along each axis filling
+// the box (equal spacing s along every axis required), mass density * s^3 each, radius s / 2
+// (kept from walls and colliders). The solver's PBF kernel radius is h = 2 s. Returns the object.
+int add_fluid_block(XpbdModel& model, const std::string& name, const Vec3d& center, const Vec3d& size, const int res[3],
+                    const FluidParams& params, const Vec3d& color, double opacity);
 
 // Greedy graph colouring of every constraint set (constraints sharing a particle get different
 // colours), then a stable sort by colour; fills colour_start. Deterministic.

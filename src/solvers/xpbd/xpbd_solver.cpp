@@ -149,6 +149,46 @@ void XpbdSolver::setup(XpbdModel model) {
     Kokkos::deep_copy(self_flag_, hf);
     Kokkos::deep_copy(rest_, hx);
   }
+  bool any_fluid = false;
+  double spacing = 0, xsph = 0;
+  for (const XpbdObject& o : model_.objects)
+    if (o.kind == "fluid") {
+      if (any_fluid && std::fabs(o.spacing - spacing) > 1e-9 * spacing)
+        throw std::invalid_argument("xpbd: every fluid object must have the same particle spacing (" + o.name + ")");
+      any_fluid = true;
+      spacing = o.spacing;
+      xsph = std::max(xsph, o.xsph);
+    }
+  if (any_fluid) {
+    fluid_flag_ = decltype(fluid_flag_)("splatsim::xpbd::fluid_flag", n);
+    pbf_lambda_ = decltype(pbf_lambda_)("splatsim::xpbd::pbf_lambda", n);
+    pbf_rho_ = decltype(pbf_rho_)("splatsim::xpbd::pbf_rho", n);
+    vsnapshot_ = decltype(vsnapshot_)("splatsim::xpbd::vsnapshot", n);
+    if (snapshot_.extent(0) == 0) snapshot_ = decltype(snapshot_)("splatsim::xpbd::snapshot", n);
+    auto hf = Kokkos::create_mirror_view(fluid_flag_);
+    for (int i = 0; i < n; ++i) hf(i) = 0;
+    for (const XpbdObject& o : model_.objects)
+      if (o.kind == "fluid")
+        for (int i = o.begin; i < o.end; ++i) hf(i) = 1;
+    Kokkos::deep_copy(fluid_flag_, hf);
+    pbf_.h = Real(2 * spacing);
+    pbf_.xsph = Real(xsph);
+    // Rest number density: the kernel sum of the initial lattice at an interior particle.
+    double rho0 = 0, grad2 = 0;
+    for (int i = -2; i <= 2; ++i)
+      for (int j = -2; j <= 2; ++j)
+        for (int k = -2; k <= 2; ++k) {
+          const Real d[3] = {Real(i * spacing), Real(j * spacing), Real(k * spacing)};
+          const Real r = Real(spacing * std::sqrt(double(i * i + j * j + k * k)));
+          rho0 += double(xpbd::poly6<Real>(r * r, pbf_.h));
+          Real g[3];
+          xpbd::spiky_grad(d, r, pbf_.h, g);
+          grad2 += double(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        }
+    pbf_.rho0 = Real(rho0);
+    pbf_.d0 = Real(grad2 / (rho0 * rho0));
+    pbf_.eps = Real(1e-6);  // far below the denominators (~1e3 at 2 cm spacing): only keeps isolated particles finite
+  }
   triangles_ = decltype(triangles_)("splatsim::xpbd::triangles", model_.triangles.size());
   auto ht = Kokkos::create_mirror_view(triangles_);
   for (size_t t = 0; t < model_.triangles.size(); ++t)
@@ -195,11 +235,11 @@ void XpbdSolver::sweep(const ExecSpace& exec, Real inv_h2, bool first) {
 // Bins the particles on a grid over their bounding box with cells no smaller than the largest
 // collision distance (coarser when the box would need more than 8 cells per particle), then
 // pushes overlapping self-colliding particles apart.
-void XpbdSolver::self_collision(const ExecSpace& exec) {
+spatial::CellGrid<Real> XpbdSolver::bbox_grid(const ExecSpace& exec, Real min_cell) const {
   Real lo[3], hi[3];
   xpbd::bounding_box(exec, particles_.x, lo, hi);
   const int n = particles_.size();
-  Real h = max_self_distance_;
+  Real h = min_cell;
   int cells[3];
   for (int tries = 0; tries < 64; ++tries) {
     double total = 1;
@@ -210,10 +250,43 @@ void XpbdSolver::self_collision(const ExecSpace& exec) {
     if (total <= 8.0 * n + 64) break;
     h *= Real(1.25);
   }
-  const spatial::CellGrid<Real> g = spatial::make_cell_grid<Real>(lo, h, cells);
+  return spatial::make_cell_grid<Real>(lo, h, cells);
+}
+
+void XpbdSolver::self_collision(const ExecSpace& exec) {
+  const int n = particles_.size();
+  const spatial::CellGrid<Real> g = bbox_grid(exec, max_self_distance_);
   Kokkos::deep_copy(exec, snapshot_, particles_.x);
   spatial::build_cell_list(exec, snapshot_, 0, n, g, cells_);
   xpbd::self_collide(exec, particles_, rest_, self_flag_, snapshot_, cells_, g);
+}
+
+void XpbdSolver::pbf_step(const ExecSpace& exec) {
+  const int n = particles_.size();
+  const spatial::CellGrid<Real> g = bbox_grid(exec, pbf_.h);
+  Kokkos::deep_copy(exec, snapshot_, particles_.x);
+  spatial::build_cell_list(exec, snapshot_, 0, n, g, cells_);
+  xpbd::pbf_lambda(exec, snapshot_, fluid_flag_, cells_, g, pbf_, pbf_lambda_, pbf_rho_);
+  xpbd::pbf_move(exec, particles_.x, snapshot_, particles_.w, fluid_flag_, cells_, g, pbf_, pbf_lambda_);
+}
+
+void XpbdSolver::pbf_viscosity(const ExecSpace& exec) {
+  const int n = particles_.size();
+  const spatial::CellGrid<Real> g = bbox_grid(exec, pbf_.h);
+  spatial::build_cell_list(exec, particles_.x, 0, n, g, cells_);
+  Kokkos::deep_copy(exec, vsnapshot_, particles_.v);
+  xpbd::pbf_xsph(exec, particles_.x, particles_.v, vsnapshot_, fluid_flag_, cells_, g, pbf_);
+}
+
+std::vector<double> XpbdSolver::fluid_density() const {
+  std::vector<double> out(size_t(particles_.size()), 0.0);
+  if (fluid_flag_.extent(0) == 0) return out;
+  auto rho = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pbf_rho_);
+  for (const XpbdObject& o : model_.objects)
+    if (o.kind == "fluid")
+      for (int i = o.begin; i < o.end; ++i)
+        out[size_t(i)] = double(rho(i)) / double(pbf_.rho0) * o.rest_density;  // number density -> kg/m^3
+  return out;
 }
 
 void XpbdSolver::project(const StepContext& ctx) {
@@ -227,6 +300,7 @@ void XpbdSolver::project(const StepContext& ctx) {
     for (int it = 0; it < settings_.iterations; ++it) {
       sweep(exec, inv_h2, it == 0);
       if (self_flag_.extent(0) > 0) self_collision(exec);
+      if (fluid_flag_.extent(0) > 0) pbf_step(exec);
       xpbd::collide_walls(exec, particles_, lo_, hi_, wall_response_, wall_friction_);
       for (const MpmCollider& col : colliders_) {
         const int response = col.wall == mpm::kWallSticky ? xpbd::kSticky
@@ -236,6 +310,7 @@ void XpbdSolver::project(const StepContext& ctx) {
       }
     }
     max_v2 = std::max(max_v2, xpbd::update_velocity(exec, particles_, h, Real(settings_.damping)));
+    if (fluid_flag_.extent(0) > 0) pbf_viscosity(exec);
   }
   max_v2_ = max_v2;
 }
@@ -348,6 +423,29 @@ void XpbdSolver::append_state(StateFrame& frame) const {
 }
 
 void XpbdSolver::append_gaussians(GaussianCloud& cloud) const {
+  // Fluid particles: isotropic Gaussians, sigma = spacing / 2, the object's colour.
+  bool any_fluid = false;
+  for (const XpbdObject& o : model_.objects) any_fluid = any_fluid || o.kind == "fluid";
+  if (any_fluid) {
+    const std::vector<Vec3d> x = positions();
+    for (const XpbdObject& o : model_.objects) {
+      if (o.kind != "fluid") continue;
+      const float logit = static_cast<float>(std::log(o.opacity / (1 - o.opacity)));
+      const float log_sigma = static_cast<float>(std::log(0.5 * o.spacing));
+      size_t g = cloud.count;
+      cloud.resize(g + size_t(o.end - o.begin));
+      for (int i = o.begin; i < o.end; ++i, ++g) {
+        for (int a = 0; a < 3; ++a) {
+          cloud.xyz[g * 3 + a] = static_cast<float>(x[size_t(i)][a]);
+          cloud.f_dc[g * 3 + a] = static_cast<float>((o.color[a] - 0.5) / kShC0);
+          cloud.scale[g * 3 + a] = log_sigma;
+        }
+        cloud.rot[g * 4] = 1;
+        cloud.rot[g * 4 + 1] = cloud.rot[g * 4 + 2] = cloud.rot[g * 4 + 3] = 0;
+        cloud.opacity[g] = logit;
+      }
+    }
+  }
   const int nt = static_cast<int>(triangles_.extent(0));
   if (nt == 0) return;
   Kokkos::View<float* [3], Device> centre("splatsim::xpbd::export_centre", nt);
@@ -432,6 +530,15 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
     const XpbdObjectSpec& spec = xpbd_spec(o);
     const std::string key = "object[" + std::to_string(id) + "]";
     const Aabb dom{scene.domain.min, scene.domain.max};
+    if (spec.kind == "fluid") {
+      if (!dom.contains(o.shape.bounds())) throw SceneError(o.loc, key + ".center", "the fluid block is not inside the domain");
+      FluidParams p;
+      p.density = spec.density;
+      p.xsph = spec.xsph;
+      p.velocity = o.velocity;
+      add_fluid_block(model, o.name, o.shape.center, o.shape.size, spec.resolution, p, o.color, o.opacity);
+      continue;
+    }
     if (spec.kind == "soft_body") {
       const bool from_mesh = o.shape.kind == ShapeKind::Mesh;
       const Aabb box = from_mesh ? mesh_bounds(assets.object_meshes.at(size_t(id))->mesh) : o.shape.bounds();

@@ -9,6 +9,7 @@
 
 #include "backends/exec_space.hpp"
 #include "kernels/spatial/cell_list.hpp"
+#include "kernels/xpbd/pbf.hpp"
 #include "kernels/xpbd/state.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
@@ -57,6 +58,8 @@ class XpbdSolver final : public Solver {
   // (N; host, from the multipliers of the last substep and the current positions). On a kinematic
   // (pinned) particle it is the load the object puts on its support.
   std::vector<Vec3d> constraint_forces() const;
+  // Fluid particles: their mass density (kg/m^3) at the last PBF projection (0 for others).
+  std::vector<double> fluid_density() const;
 
  private:
   void setup(XpbdModel model);
@@ -80,6 +83,15 @@ class XpbdSolver final : public Solver {
   spatial::CellList<Device> cells_;
   Real max_self_distance_ = 0;  // m, the largest (r_i + r_j) / 2
   void self_collision(const ExecSpace& exec);
+  spatial::CellGrid<Real> bbox_grid(const ExecSpace& exec, Real min_cell) const;  // over the particles' bounding box
+  // Position-based fluids (allocated only with a fluid object): flags, lambda, number density,
+  // a velocity snapshot, the kernel parameters.
+  Kokkos::View<int*, Device> fluid_flag_;
+  Kokkos::View<Real*, Device> pbf_lambda_, pbf_rho_;
+  Kokkos::View<Real* [3], Device> vsnapshot_;
+  xpbd::PbfParams<Real> pbf_;
+  void pbf_step(const ExecSpace& exec);
+  void pbf_viscosity(const ExecSpace& exec);
   Real max_v2_ = 0;
   Real min_radius_ = 0;
   double last_h_ = 0;  // s, the last XPBD substep
