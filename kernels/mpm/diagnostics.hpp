@@ -39,7 +39,7 @@ int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Dev
         if (!kmath::isfinite(s) && pi < lo) lo = pi;
       },
       Kokkos::Min<int>(first));
-  return first == none ? -1 : first;
+  return first >= none ? -1 : first;  // the Min reducer starts from INT_MAX, not from `none`
 }
 
 // Total elastic energy sum_p V0 Psi(F_p) (or Psi(J_p)), J.

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <unordered_map>
 
@@ -260,6 +261,26 @@ MeshReport repair_mesh(TriMesh& m, const std::string& what) {
   return r;
 }
 
+namespace {
+// assimp's PLY reader loops forever on a header without end_header: check the header first.
+// A file that starts with the PLY magic must close its header within the first 1 MiB.
+void check_ply_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return;  // not a PLY: assimp decides
+  std::size_t read = line.size() + 1;
+  int number = 1;
+  while (std::getline(in, line) && read < (std::size_t(1) << 20)) {
+    read += line.size() + 1;
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") return;
+  }
+  throw InputError(path + ": PLY header has no end_header line (read " + std::to_string(number) +
+                   " lines): not a complete PLY file");
+}
+}  // namespace
+
 LoadedMesh load_mesh(const std::string& path, const MeshTransform& xf) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(path + ": mesh file not found");
@@ -269,6 +290,7 @@ LoadedMesh load_mesh(const std::string& path, const MeshTransform& xf) {
   for (double v : xf.matrix)
     if (!std::isfinite(v)) throw InputError(path + ": mesh transform has a non-finite entry");
 
+  check_ply_header(path);
   Assimp::Importer imp;
   imp.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
                                                      aiComponent_COLORS | aiComponent_TEXCOORDS |

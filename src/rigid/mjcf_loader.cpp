@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <set>
@@ -99,7 +100,11 @@ class Loader {
     XMLElement* root = doc_.RootElement();
     if (!root || std::strcmp(root->Name(), "mujoco") != 0)
       throw InputError(path_ + ": root element is not <mujoco>");
-    expand_includes(root, dir_of(path_), 0);
+    {
+      std::error_code ec;
+      std::vector<std::string> chain = {std::filesystem::weakly_canonical(path_, ec).string()};
+      expand_includes(root, dir_of(path_), chain);
+    }
     res_.model.name = root->Attribute("model") ? root->Attribute("model") : "";
     // Pass 1: compiler and defaults (they apply wherever they appear in the file).
     for (XMLElement* e = root->FirstChildElement(); e; e = e->NextSiblingElement()) {
@@ -173,35 +178,46 @@ class Loader {
     if (noted_.insert(tag).second) res_.unsupported.push_back(tag);
   }
 
-  void expand_includes(XMLElement* parent, const std::string& dir, int depth) {
-    if (depth > 16) fail(parent, "include nesting too deep");
+  // Replaces every <include file=...> under parent by the included file's children, each
+  // included file expanded first (its own includes resolve against the main file's directory,
+  // as in MuJoCo). chain: the files being expanded, outermost first, so a file that includes
+  // itself, directly or through others, is an error naming the chain instead of a recursion
+  // until memory runs out.
+  void expand_includes(XMLElement* parent, const std::string& dir, std::vector<std::string>& chain) {
     for (XMLElement* e = parent->FirstChildElement(); e;) {
       if (std::strcmp(e->Name(), "include") != 0) {
-        expand_includes(e, dir, depth);
+        expand_includes(e, dir, chain);
         e = e->NextSiblingElement();
         continue;
       }
       const char* f = e->Attribute("file");
       if (!f) fail(e, "missing attribute 'file'");
       const std::string fp = (f[0] == '/') ? std::string(f) : dir + "/" + f;
+      std::error_code ec;
+      const std::string key = std::filesystem::weakly_canonical(fp, ec).string();
+      if (std::find(chain.begin(), chain.end(), key) != chain.end()) {
+        std::string cycle;
+        for (const std::string& c : chain) cycle += c + " -> ";
+        fail(e, "include cycle: " + cycle + key);
+      }
+      if (chain.size() > 16) fail(e, "include nesting too deep (more than 16 levels)");
       auto inc = std::make_unique<XMLDocument>();
       if (inc->LoadFile(fp.c_str()) != tinyxml2::XML_SUCCESS)
         fail(e, "cannot read included file '" + fp + "': " + (inc->ErrorStr() ? inc->ErrorStr() : ""));
       XMLElement* ir = inc->RootElement();
       if (!ir || std::strcmp(ir->Name(), "mujoco") != 0) fail(e, "included file '" + fp + "' has no <mujoco> root");
+      chain.push_back(key);
+      expand_includes(ir, dir, chain);
+      chain.pop_back();
       XMLNode* after = e;
-      XMLElement* first = nullptr;
       for (XMLElement* c = ir->FirstChildElement(); c; c = c->NextSiblingElement()) {
         XMLNode* cl = c->DeepClone(&doc_);
         parent->InsertAfterChild(after, cl);
-        if (!first) first = cl->ToElement();
         after = cl;
       }
       XMLElement* next = e->NextSiblingElement();
       parent->DeleteChild(e);
-      // The inserted elements are visited next (their own includes resolve against the main
-      // file's directory, as in MuJoCo).
-      e = first ? first : next;
+      e = next;  // the inserted elements are expanded already
     }
   }
 

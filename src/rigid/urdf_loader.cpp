@@ -81,6 +81,12 @@ class Builder {
     if (!u) throw InputError(path_ + ": invalid URDF (urdfdom rejected it; see its message above)");
     urdf::LinkConstSharedPtr root = u->getRoot();
     if (!root) throw InputError(path_ + ": URDF has no root link");
+    // The kinematic tree is walked recursively: a joint from a link to itself would recurse
+    // until the stack overflows (urdfdom accepts it when another link is the root).
+    for (const auto& [name, j] : u->joints_)
+      if (j && j->parent_link_name == j->child_link_name)
+        throw InputError(path_ + ": joint '" + name + "' has link '" + j->child_link_name +
+                         "' as both parent and child: a URDF must be a tree");
     ArticulationModel& m = res_.model;
     m.name = u->getName();
     m.body_names.push_back("world");

@@ -38,6 +38,9 @@ void parse_simulation(const Table& t, Simulation& s) {
   s.duration = positive(t, "duration", t.number("duration", s.duration));
   s.fps = positive(t, "fps", t.number("fps", s.fps));
   s.max_dt = positive(t, "max_dt", t.number("max_dt", s.max_dt));
+  t.check(s.max_dt * s.fps >= 1e-8, "max_dt",
+          "must be at least 1e-8 of a frame (1 / fps = " + fmt(1 / s.fps) + " s), got " + fmt(s.max_dt) +
+              ": more than 1e8 substeps per frame would never finish");
   s.cfl = t.number("cfl", s.cfl);
   t.check(s.cfl > 0 && s.cfl <= 1, "cfl", "must be in (0, 1], got " + fmt(s.cfl));
   s.gravity = t.vec3("gravity").value_or(s.gravity);

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -14,7 +15,9 @@
 #include "io/atomic_file.hpp"
 #include "io/hdf5_state_writer.hpp"
 #include "io/ply_gaussians.hpp"
+#include "common/errors.hpp"
 #include "plan/plan.hpp"
+#include "scene/scene_table.hpp"
 #include "world/world.hpp"
 
 namespace fs = std::filesystem;
@@ -76,6 +79,20 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   const Assets assets = load_assets(scene);
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
   World world(scene, assets, plan);  // bad input (e.g. an object too small to sample) throws before any output
+  // Frames: duration x fps, the last one shorter when the duration is not a whole number of
+  // frames (it ends exactly at the duration). Counted in 64 bits; beyond 1e8 frames, refused.
+  const double frame_count = std::ceil(scene.sim.duration * scene.sim.fps * (1 - 1e-12));
+  if (!(frame_count <= 1e8))
+    throw InputError(scene.path + ": simulation.duration x simulation.fps = " + fmt_number(frame_count) +
+                     " frames: more than the 1e8 a run writes");
+  const int frames = std::max(1, static_cast<int>(frame_count));
+  auto frame_time = [&](int f) { return f == frames ? scene.sim.duration : static_cast<double>(f) / scene.sim.fps; };
+  // A time step that starts below the floor would never finish: say so before writing anything.
+  if (const double dt0 = world.next_dt(); !(dt0 >= world.min_dt()))
+    throw InputError(scene.path + ": the first stable time step is " + fmt_number(dt0) + " s (set by " +
+                     world.dt_limiter() + "), below " + fmt_number(world.min_dt()) +
+                     " s = 1e-8 of a frame: more than 1e8 substeps per frame. Check densities, moduli, "
+                     "velocities and simulation.max_dt");
 
   RunResult r;
   r.out_dir = options.out_dir.empty() ? default_out_dir(scene) : options.out_dir;
@@ -98,7 +115,6 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   }
   const bool background_every_frame = scene.splat.static_every_frame && background.count > 0;
 
-  const int frames = static_cast<int>(std::llround(scene.sim.duration * scene.sim.fps));
   auto write_frame = [&](int frame) {
     if (frame % scene.output.every != 0 && frame != frames) return;
     if (scene.output.ply) {
@@ -128,7 +144,18 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     for (int f = 1; f <= frames; ++f) {
       const long long steps_before = world.steps();
       const auto frame_start = std::chrono::steady_clock::now();
-      world.advance_to(static_cast<double>(f) / scene.sim.fps);
+      auto last_line = std::chrono::steady_clock::now();
+      world.advance_to(frame_time(f), [&] {  // a frame of many substeps still shows progress
+        if (!options.progress) return;
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last_line).count() < 2) return;
+        last_line = now;
+        std::ostringstream line;
+        line << "frame " << f << "/" << frames << "  t = " << std::scientific << std::setprecision(6) << world.time()
+             << " s  substeps " << (world.steps() - steps_before) << " so far  dt = " << std::setprecision(2)
+             << world.last_dt() << " s\n";
+        *options.progress << line.str() << std::flush;
+      });
       write_frame(f);
       r.substeps = world.steps();
       if (options.progress) {

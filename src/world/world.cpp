@@ -1,6 +1,9 @@
 #include "world/world.hpp"
 
 #include <algorithm>
+#include <string>
+
+#include "common/errors.hpp"
 
 namespace splatsim {
 
@@ -58,11 +61,31 @@ double World::substep(double dt_limit) {
   return ctx.dt;
 }
 
-void World::advance_to(double t_end) {
+std::string World::dt_limiter() const {
+  double dt = sim_.max_dt;
+  std::string who = "simulation.max_dt";
+  for (const auto& s : solvers_) {
+    const double d = s->stable_dt(sim_.cfl);
+    if (d < dt) dt = d, who = "solver '" + s->name() + "'";
+  }
+  for (const auto& c : couplers_) {
+    const double d = c.coupler->stable_dt(sim_.cfl);
+    if (d < dt) dt = d, who = "coupler '" + c.plan.mechanism + "'";
+  }
+  return who;
+}
+
+void World::advance_to(double t_end, const std::function<void()>& tick) {
   // Land exactly on t_end: never overshoot, and do not leave a sliver smaller than 1e-9 of a frame.
   while (t_end - time_ > 1e-12 * std::max(1.0, t_end)) {
     double limit = t_end - time_;
     const double dt = next_dt();
+    if (!(dt >= min_dt()))  // NaN too
+      throw NumericalError("numerical failure: the time step collapsed to " + std::to_string(dt) + " s at t = " +
+                           std::to_string(time_) + " s (set by " + dt_limiter() + "), below " +
+                           std::to_string(min_dt()) + " s = 1e-8 of a frame: the run could not finish. A state "
+                           "moving absurdly fast, or an absurd stiffness or density, causes this.");
+    if (tick && steps_ % 1024 == 1023) tick();
     // Round-off slivers join the last step; a remainder between 1 and 2 steps becomes two even ones.
     if (limit > dt * (1 + 1e-6) && limit < 2 * dt) limit = 0.5 * limit;
     substep(limit);

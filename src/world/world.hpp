@@ -4,6 +4,8 @@
 // each substep runs the stages of solvers/solver.hpp with the couplers in their slots, then
 // the guards. The World's clock is the only one.
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -17,11 +19,18 @@ class World {
   World(const Scene& scene, const Assets& assets, const Plan& plan,
         const SolverRegistry& registry = SolverRegistry::builtin());
 
-  // Substeps until time() == t_end; throws NumericalError on a non-finite state.
-  void advance_to(double t_end);
+  // Substeps until time() == t_end; throws NumericalError on a non-finite state or when the
+  // time step falls below min_dt() (the run would never finish). tick, when given, is called
+  // every 1024 substeps (progress lines for frames that take many substeps).
+  void advance_to(double t_end, const std::function<void()>& tick = {});
   // One substep of at most dt_limit; returns the dt taken.
   double substep(double dt_limit);
   double next_dt() const;  // min(max_dt, stability limits)
+  // The smallest time step a run accepts: 1e-8 of the frame interval (more than 1e8 substeps
+  // per frame is a run that cannot finish; a stiffness, density or speed is absurd).
+  double min_dt() const { return 1e-8 / sim_.fps; }
+  // Who sets next_dt(): "simulation.max_dt", a solver's or a coupler's name (for messages).
+  std::string dt_limiter() const;
 
   double time() const { return time_; }
   std::int64_t steps() const { return steps_; }

@@ -189,16 +189,16 @@ TEST(Plan, MpmOnlySceneConstructsNoOtherSolver) {
 TEST(Plan, UnknownSolverIsABadInputAtItsKey) {
   // The parser rejects it (it has no keys registered for that solver) ...
   try {
-    parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]\nsolver = \"sph\""), "test.toml");
+    parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]\nsolver = \"fem\""), "test.toml");
     FAIL();
   } catch (const SceneError& e) {
     EXPECT_EQ(e.key(), "object[0].solver");
     EXPECT_GT(e.loc().line, 0);
-    EXPECT_NE(std::string(e.what()).find("unknown solver 'sph' (this build has: mpm, rigid)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown solver 'fem' (this build has: mpm, rigid"), std::string::npos) << e.what();
   }
   // ... and so does the Plan, for a scene built in code.
   Scene scene = parse_scene(scene_text("", "center = [0.3, 0.3, 0.3]"), "test.toml");
-  scene.objects[0].solver = "sph";
+  scene.objects[0].solver = "fem";
   try {
     make_plan(scene, SolverRegistry::builtin());
     FAIL();

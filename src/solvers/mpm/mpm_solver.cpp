@@ -224,7 +224,8 @@ double MpmSolver::stable_dt(double cfl) const {
     if (o.diffusivity > 0) dt = std::min(dt, cfl * dx * dx / (6 * o.diffusivity));  // explicit viscosity
   }
   const double vmax = std::sqrt(static_cast<double>(max_v2_));
-  if (vmax > 0 && std::isfinite(vmax)) dt = std::min(dt, cfl * dx / vmax);
+  if (!std::isfinite(vmax)) return 0;  // |v|^2 overflowed: no step is stable (the World reports it)
+  if (vmax > 0) dt = std::min(dt, cfl * dx / vmax);
   return dt;
 }
 
