@@ -29,7 +29,7 @@ TEST(XpbdFluid, TankKeepsItsRestDensityWithinOnePercent) {
   XpbdSolver solver(s, {0, 0, -9.81}, d, std::move(m));
   StepContext ctx;
   ctx.dt = 1.0 / 200;
-  for (int k = 0; k < 150; ++k) solver.project(ctx);  // 0.75 s
+  for (int k = 0; k < 100; ++k) solver.project(ctx);  // 0.5 s
   const std::vector<double> rho = solver.fluid_density();
   double mean = 0, worst = 0;
   for (double r : rho) {

@@ -261,21 +261,24 @@ void XpbdSolver::self_collision(const ExecSpace& exec) {
   xpbd::self_collide(exec, particles_, rest_, self_flag_, snapshot_, cells_, g);
 }
 
+// The fluid's neighbour grid, once per substep after the prediction (as Macklin & Mueller find
+// neighbours once per step), cells of h: a pair that moves into range during the substep is
+// found only from the next one, at the kernel's edge where W and its gradient vanish. The pair
+// loop dominates the cost (27 cells of ~8 particles each at h = 2 s), so cells are not enlarged.
+void XpbdSolver::pbf_neighbours(const ExecSpace& exec) {
+  pbf_grid_ = bbox_grid(exec, pbf_.h);
+  spatial::build_cell_list(exec, particles_.x, 0, particles_.size(), pbf_grid_, pbf_cells_);
+}
+
 void XpbdSolver::pbf_step(const ExecSpace& exec) {
-  const int n = particles_.size();
-  const spatial::CellGrid<Real> g = bbox_grid(exec, pbf_.h);
   Kokkos::deep_copy(exec, snapshot_, particles_.x);
-  spatial::build_cell_list(exec, snapshot_, 0, n, g, cells_);
-  xpbd::pbf_lambda(exec, snapshot_, fluid_flag_, cells_, g, pbf_, pbf_lambda_, pbf_rho_);
-  xpbd::pbf_move(exec, particles_.x, snapshot_, particles_.w, fluid_flag_, cells_, g, pbf_, pbf_lambda_);
+  xpbd::pbf_lambda(exec, snapshot_, fluid_flag_, pbf_cells_, pbf_grid_, pbf_, pbf_lambda_, pbf_rho_);
+  xpbd::pbf_move(exec, particles_.x, snapshot_, particles_.w, fluid_flag_, pbf_cells_, pbf_grid_, pbf_, pbf_lambda_);
 }
 
 void XpbdSolver::pbf_viscosity(const ExecSpace& exec) {
-  const int n = particles_.size();
-  const spatial::CellGrid<Real> g = bbox_grid(exec, pbf_.h);
-  spatial::build_cell_list(exec, particles_.x, 0, n, g, cells_);
   Kokkos::deep_copy(exec, vsnapshot_, particles_.v);
-  xpbd::pbf_xsph(exec, particles_.x, particles_.v, vsnapshot_, fluid_flag_, cells_, g, pbf_);
+  xpbd::pbf_xsph(exec, particles_.x, particles_.v, vsnapshot_, fluid_flag_, pbf_cells_, pbf_grid_, pbf_);
 }
 
 std::vector<double> XpbdSolver::fluid_density() const {
@@ -297,6 +300,7 @@ void XpbdSolver::project(const StepContext& ctx) {
   Real max_v2 = 0;
   for (int s = 0; s < settings_.substeps; ++s) {
     xpbd::predict(exec, particles_, h, gravity_);
+    if (fluid_flag_.extent(0) > 0) pbf_neighbours(exec);
     for (int it = 0; it < settings_.iterations; ++it) {
       sweep(exec, inv_h2, it == 0);
       if (self_flag_.extent(0) > 0) self_collision(exec);

@@ -90,6 +90,9 @@ class XpbdSolver final : public Solver {
   Kokkos::View<Real*, Device> pbf_lambda_, pbf_rho_;
   Kokkos::View<Real* [3], Device> vsnapshot_;
   xpbd::PbfParams<Real> pbf_;
+  spatial::CellList<Device> pbf_cells_;  // neighbours of the fluid particles, per substep
+  spatial::CellGrid<Real> pbf_grid_{};
+  void pbf_neighbours(const ExecSpace& exec);
   void pbf_step(const ExecSpace& exec);
   void pbf_viscosity(const ExecSpace& exec);
   Real max_v2_ = 0;
