@@ -10,7 +10,7 @@ DEPS="${SPLATSIM_DEPS:-$HOME/.cache/splatsim}"
 KOKKOS_PREFIX="$DEPS/kokkos-3.4.1-openmp"
 PKGS=(cmake g++ make pkg-config libeigen3-dev libhdf5-dev libembree-dev
       libgtest-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev dpkg-dev clang-14 libclang-rt-14-dev llvm-14 libassimp-dev
-      libtinyxml2-dev libmujoco-dev liburdfdom-dev libpng-dev ffmpeg)
+      libtinyxml2-dev libmujoco-dev liburdfdom-dev libpng-dev ffmpeg chromium)
 
 log() { echo "[setup] $*" >&2; }
 
@@ -76,4 +76,13 @@ SRC
   cmake --install "$work/build" >/dev/null
   touch "$KOKKOS_PREFIX/.complete"
   log "Kokkos installed in $KOKKOS_PREFIX"
+fi
+
+# The JavaScript that `splatsim view` copies into its page (three.js, gaussian-splats-3d; pinned,
+# cached in $DEPS/npm/web-viewer, about 5 s the first time).
+if command -v npm >/dev/null; then
+  bash "$(dirname "$0")/web_viewer_setup.sh" >/dev/null ||
+    log "web viewer libraries not installed (npm failed): splatsim view and test_web_view need them"
+else
+  log "npm is missing: splatsim view and test_web_view need scripts/web_viewer_setup.sh"
 fi

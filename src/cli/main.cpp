@@ -17,6 +17,7 @@
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
 #include "render/preview.hpp"
+#include "render/web_view.hpp"
 #include "world/run.hpp"
 
 using namespace splatsim;
@@ -129,6 +130,12 @@ int main(int argc, char** argv) {
   render->add_flag("--no-video", no_video, "PNG frames only");
   render->add_flag("--quiet", quiet, "No progress lines");
 
+  WebViewOptions web;
+  CLI::App* view = app.add_subcommand(
+      "view", "Write RUN_DIR/index.html: an offline page (no server) playing the run's frames as splats (three.js + gaussian-splats-3d)");
+  view->add_option("run_dir", web.run_dir, "Output folder of splatsim run")->required();
+  view->add_option("--scene", web.scene_path, "Scene file for [camera] and fps (default: the one in summary.json)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -144,6 +151,12 @@ int main(int argc, char** argv) {
     if (*run) return cmd_run(scene_path, out_dir, quiet);
     if (*plan) return cmd_plan(scene_path, json);
     if (*info) return cmd_info(file, json);
+    if (*view) {
+      const WebViewResult r = write_web_view(web);
+      std::cout << "splatsim: wrote " << std::filesystem::absolute(r.page).string() << " (" << r.frames << " frames at "
+                << r.fps << " fps, " << (r.bytes + 500000) / 1000000 << " MB): open it in a browser\n";
+      return kExitOk;
+    }
     if (*render) {
       if (!size.empty()) {
         int w = 0, h = 0;

@@ -57,7 +57,55 @@ std::string shell_quote(const std::string& s) {
 bool have_program(const char* name) {
   return std::system(("command -v " + std::string(name) + " >/dev/null 2>&1").c_str()) == 0;
 }
+
+// The scene gives the camera table and the frame rate: the one given, else summary.json's
+// (a warning and defaults when that one no longer loads).
+bool resolve_scene(const std::string& run_dir, const std::string& given, std::ostream* warnings, Scene& scene) {
+  const fs::path run(run_dir);
+  std::string scene_path = given;
+  if (scene_path.empty() && fs::exists(run / "summary.json")) {
+    try {
+      std::ifstream in(run / "summary.json");
+      const nlohmann::json j = nlohmann::json::parse(in);
+      if (j.contains("scene") && j["scene"].is_string()) scene_path = j["scene"].get<std::string>();
+    } catch (const std::exception& e) {
+      if (warnings) *warnings << "splatsim: warning: " << (run / "summary.json").string() << ": " << e.what() << "\n";
+    }
+    if (scene_path.empty()) return false;
+    try {
+      scene = load_scene(scene_path);
+      return true;
+    } catch (const std::exception& e) {
+      if (warnings)
+        *warnings << "splatsim: warning: the run's scene does not load (" << e.what() << "); default camera and 30 fps\n";
+      return false;
+    }
+  }
+  if (scene_path.empty()) return false;
+  scene = load_scene(scene_path);  // given on the command line: bad input is an error
+  return true;
+}
 }  // namespace
+
+PreviewCamera preview_camera(const std::string& run_dir, const std::string& scene_path, const std::string& first_frame,
+                             std::ostream* warnings) {
+  Scene scene;
+  const bool have_scene = resolve_scene(run_dir, scene_path, warnings, scene);
+  PreviewCamera c;
+  c.spec = have_scene ? camera_spec(scene) : CameraSpec{};
+  c.fps = have_scene ? scene.sim.fps / std::max(scene.output.every, 1) : 30.0;
+  if (!c.spec.has_position) {
+    const fs::path stat = fs::path(run_dir) / "ply" / "static.ply";
+    GaussianCloud background, frame = read_gaussian_ply(first_frame);
+    std::vector<const GaussianCloud*> clouds{&frame};
+    if (fs::exists(stat)) {
+      background = read_gaussian_ply(stat.string());
+      clouds.push_back(&background);
+    }
+    c.spec = frame_on_bounds(c.spec, clouds);
+  }
+  return c;
+}
 
 PreviewResult render_preview(const PreviewOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -72,33 +120,8 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   std::sort(frames.begin(), frames.end());
   if (frames.empty()) throw InputError(ply.string() + ": no frame_*.ply files");
 
-  // The scene gives the camera table and the frame rate.
   Scene scene;
-  bool have_scene = false;
-  std::string scene_path = opt.scene_path;
-  if (scene_path.empty() && fs::exists(run / "summary.json")) {
-    try {
-      std::ifstream in(run / "summary.json");
-      const nlohmann::json j = nlohmann::json::parse(in);
-      if (j.contains("scene") && j["scene"].is_string()) scene_path = j["scene"].get<std::string>();
-    } catch (const std::exception& e) {
-      if (opt.warnings) *opt.warnings << "splatsim: warning: " << (run / "summary.json").string() << ": " << e.what() << "\n";
-    }
-    if (!scene_path.empty()) {
-      try {
-        scene = load_scene(scene_path);
-        have_scene = true;
-      } catch (const std::exception& e) {
-        if (opt.warnings)
-          *opt.warnings << "splatsim: warning: the run's scene does not load (" << e.what()
-                        << "); default camera and 30 fps\n";
-      }
-    }
-  } else if (!scene_path.empty()) {
-    scene = load_scene(scene_path);  // given on the command line: bad input is an error
-    have_scene = true;
-  }
-
+  const bool have_scene = resolve_scene(opt.run_dir, opt.scene_path, opt.warnings, scene);
   PreviewResult r;
   CameraSpec cam = have_scene ? camera_spec(scene) : CameraSpec{};
   if (opt.width > 0) cam.width = opt.width;

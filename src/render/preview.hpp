@@ -32,6 +32,15 @@ struct PreviewResult {
 // Throws InputError (exit 2) for a folder with no frames, an unreadable .ply, a bad --camera.
 PreviewResult render_preview(const PreviewOptions& options);
 
+// The camera and frame rate `render` would use for a run without overrides: the scene's [camera]
+// (scene_path, else summary.json's scene), else framed on first_frame (+ static.ply).
+struct PreviewCamera {
+  CameraSpec spec;
+  double fps = 30;
+};
+PreviewCamera preview_camera(const std::string& run_dir, const std::string& scene_path, const std::string& first_frame,
+                             std::ostream* warnings = nullptr);
+
 // "px,py,pz,lx,ly,lz" or with a seventh value fov_deg; throws InputError naming --camera.
 void parse_camera_option(const std::string& text, CameraSpec& spec);
 
