@@ -1,8 +1,9 @@
 // `splatsim view RUN_DIR` writes one self-contained page that plays the run in a browser: opened
 // from file:// in headless Chromium (software WebGL) through scripts/web_view_check.mjs, it must
 // show both frames of a two-frame run one after the other and cover part of its canvas. Skipped
-// with a message when Chromium, Node's WebSocket or the JavaScript libraries are missing, unless
-// the environment variable CI is set: then that is a failure.
+// with a message only when Chromium is not installed, and a failure even then when the
+// environment variable CI is set. Node >= 20.10 (its WebSocket) and the JavaScript libraries of
+// scripts/web_viewer_setup.sh (run by scripts/setup.sh) are required.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -42,20 +43,17 @@ fs::path library_dir() {
   return fs::path(home ? home : ".") / ".cache" / "splatsim" / "npm" / "web-viewer";
 }
 
-// Missing tools: a skip with the reason, or a failure under CI.
-#define SKIP_OR_FAIL(why)                                                                  \
-  do {                                                                                     \
-    if (std::getenv("CI")) FAIL() << (why) << " (CI is set, so this is a failure)";        \
-    GTEST_SKIP() << (why);                                                                 \
-  } while (0)
 }  // namespace
 
 TEST(WebView, HeadlessChromiumPlaysBothFrames) {
-  if (run("command -v chromium > /dev/null 2>&1") != 0) SKIP_OR_FAIL("chromium is not installed (apt-get install chromium)");
-  if (run("node --experimental-websocket -e 'process.exit(typeof WebSocket === \"function\" ? 0 : 1)' > /dev/null 2>&1") != 0)
-    SKIP_OR_FAIL("node with --experimental-websocket (Node >= 20.10) is missing");
-  if (!fs::exists(library_dir() / "node_modules/three/build/three.cjs"))
-    SKIP_OR_FAIL("three.js / gaussian-splats-3d not installed (scripts/web_viewer_setup.sh)");
+  if (run("command -v chromium > /dev/null 2>&1") != 0) {
+    if (std::getenv("CI")) FAIL() << "chromium is not installed and CI is set (scripts/setup.sh installs it)";
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium): the page is not checked";
+  }
+  ASSERT_EQ(run("node --experimental-websocket -e 'process.exit(typeof WebSocket === \"function\" ? 0 : 1)' > /dev/null 2>&1"), 0)
+      << "the check needs node >= 20.10 (--experimental-websocket)";
+  ASSERT_TRUE(fs::exists(library_dir() / "node_modules/three/build/three.cjs"))
+      << "three.js / gaussian-splats-3d are not installed: run scripts/web_viewer_setup.sh";
 
   // Two frames: every 4th Gaussian of the donut, then the same moved 5 cm along x.
   const GaussianCloud donut = read_gaussian_ply(std::string(SPLATSIM_SHARED_DIR) + "/data/gs/gshairlod_donut_fused.ply");
