@@ -264,6 +264,9 @@ void Hdf5StateWriter::write_h5(const StateFrame& frame, const std::string& final
       if (!obj.triangles.empty())  // a surface (cloth): its triangles as particle indices
         write_dataset(group.get(), "triangles", {obj.triangles.size() / 3, 3}, H5T_STD_I64LE, H5T_NATIVE_INT64,
                       obj.triangles.data(), nullptr, where);
+      if (!obj.tets.empty())  // a tet mesh (soft body): 4 particle indices per tetrahedron
+        write_dataset(group.get(), "tets", {obj.tets.size() / 4, 4}, H5T_STD_I64LE, H5T_NATIVE_INT64, obj.tets.data(),
+                      nullptr, where);
       for (const ObjectState::Scalar& sc : obj.scalars)
         write_dataset(group.get(), sc.name.c_str(), {n}, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, sc.values.data(),
                       sc.unit.c_str(), where);

@@ -11,7 +11,8 @@
 //     F   N x 3 x 3 double, units = "1"  (row-major deformation gradient)
 //     connectivity  N int64 = 0..N-1: the XDMF Polyvertex cell list (ParaView's Xdmf3
 //                   readers make no cells, so draw nothing, without an explicit one)
-//     triangles     M x 3 int64, surface objects only (XPBD cloth): particle indices per triangle
+//     triangles     M x 3 int64, surface objects only (XPBD cloth, soft-body surfaces): particle indices per triangle
+//     tets          K x 4 int64, XPBD soft bodies only: particle indices per tetrahedron
 //     rho, p        N double (kg/m^3, Pa), SPH fluids only: density and pressure per particle
 // and then rewrites <out_dir>/state.xdmf: an XDMF 3 Temporal Collection with one
 // Grid per frame written so far (a Spatial Collection of one Polyvertex Uniform grid

@@ -15,6 +15,8 @@ struct ObjectState {
   std::vector<double> F;  // count * 9, row-major deformation gradient (rigid bodies: rotation)
   // Surface objects (XPBD cloth): 3 particle indices (0-based, into x) per triangle; empty otherwise.
   std::vector<std::int64_t> triangles;
+  // Volumetric objects (XPBD soft bodies): 4 particle indices per tetrahedron; empty otherwise.
+  std::vector<std::int64_t> tets;
   // Articulations only (empty otherwise): body names (count) and joint state, MuJoCo's layout.
   std::vector<std::string> body_names;
   std::vector<double> qpos;  // rad / m, quaternions w x y z

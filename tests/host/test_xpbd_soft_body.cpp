@@ -192,6 +192,11 @@ color = [0.2, 0.8, 0.3]
   s.append_gaussians(g);
   EXPECT_EQ(g.count, s.model().triangles.size());
   EXPECT_EQ(g.count, size_t(2 * (4 * 2 + 4 * 2 + 2 * 2) * 2));
+  StateFrame frame;
+  s.append_state(frame);
+  ASSERT_EQ(frame.objects.size(), 1u);
+  EXPECT_EQ(frame.objects[0].tets.size(), 4 * s.model().tets.size());
+  EXPECT_EQ(frame.objects[0].triangles.size(), 3 * s.model().triangles.size());
 }
 
 }  // namespace

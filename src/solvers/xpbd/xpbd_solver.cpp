@@ -422,6 +422,8 @@ void XpbdSolver::append_state(StateFrame& frame) const {
       }
     for (int t = o.tri_begin; t < o.tri_end; ++t)
       for (int k = 0; k < 3; ++k) s.triangles.push_back(model_.triangles[size_t(t)][size_t(k)] - o.begin);
+    for (int t = o.tet_begin; t < o.tet_end; ++t)
+      for (int k = 0; k < 4; ++k) s.tets.push_back(model_.tets[size_t(t)][size_t(k)] - o.begin);
     frame.objects.push_back(std::move(s));
   }
 }
