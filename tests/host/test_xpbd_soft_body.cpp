@@ -135,7 +135,7 @@ TEST(XpbdSoftBody, IncompressibleCubeOnTheGroundKeepsItsVolumeWithinOnePercent) 
   EXPECT_EQ(m.set("neo_hookean").size(), 384);
   const double v0 = total_volume(m, m.x);
   XpbdSettings s;
-  s.substeps = 20;
+  s.substeps = 20;  // 10 gives a worst volume error of 6.6e-3, 20 of 1.4e-3
   s.damping = 5;  // 1/s: the jelly's wobble dies out within the run
   Domain d;
   d.boundary = WallKind::Friction;
@@ -239,7 +239,7 @@ TEST(XpbdSoftBody, NeoHookeanCubeCompressedTenPercentCarriesTheAnalyticForce) {
   XpbdSolver solver(st, {0, 0, 0}, d, XpbdModel(m));
   StepContext ctx;
   ctx.dt = 1e-3;
-  for (int k = 0; k < 600; ++k) solver.project(ctx);  // 0.6 s: settles
+  for (int k = 0; k < 600; ++k) solver.project(ctx);  // 0.6 s: settles (1.5e-2 off after 0.4 s, 1.5e-3 after 0.6 s)
   const std::vector<Vec3d> f = solver.constraint_forces();
   double fz = 0;
   for (int i : top) fz += f[size_t(i)][2];
