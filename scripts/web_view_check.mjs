@@ -1,6 +1,6 @@
 // Opens a `splatsim view` page in headless Chromium (software WebGL) through the DevTools
 // protocol and waits until it has shown `want` frames; prints the page's status and then its
-// coverage() (fraction of non-black pixels of the WebGL canvas) as one JSON line. Exit 0 when it got there, 1 otherwise.
+// coverage() (fraction of non-black pixels of the WebGL canvas) once it is not blank, as one JSON line. Exit 0 when it got there, 1 otherwise.
 // Usage: node --experimental-websocket web_view_check.mjs CHROMIUM PAGE [want=2] [timeout_s=90]
 import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
@@ -59,9 +59,14 @@ for (;;) {
   result.frames_shown = m ? Number(m[1]) : 0;
   if (/^error/.test(v.s || "")) finish(1);
   if (result.frames_shown >= want) {
-    await new Promise((r) => setTimeout(r, 1000));  // the last frame's first sort and draw
-    const c = await send("Runtime.evaluate", { expression: "coverage()", returnByValue: true }, sessionId);
-    result.coverage = c.result && c.result.result ? c.result.result.value : null;
+    // coverage() until it is not blank, up to 15 tries 0.2 s apart (between two frames the
+    // canvas is blank until the new frame's first sort has run).
+    result.coverage = 0;
+    for (let i = 0; i < 15 && !(result.coverage > 0.01); ++i) {
+      await new Promise((r) => setTimeout(r, 200));
+      const c = await send("Runtime.evaluate", { expression: "coverage()", returnByValue: true }, sessionId);
+      if (c.result && c.result.result) result.coverage = Math.max(result.coverage, c.result.result.value);
+    }
     if (process.env.SPLATSIM_SCREENSHOT) {  // optional: a PNG of what the page shows
       const shot = await send("Page.captureScreenshot", { format: "png" }, sessionId);
       if (shot.result) writeFileSync(process.env.SPLATSIM_SCREENSHOT, Buffer.from(shot.result.data, "base64"));

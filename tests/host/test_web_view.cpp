@@ -74,7 +74,9 @@ TEST(WebView, HeadlessChromiumPlaysBothFrames) {
   const std::string out = capture("node --experimental-websocket " + std::string(SPLATSIM_SOURCE_DIR) +
                                   "/scripts/web_view_check.mjs \"$(command -v chromium)\" " + page.string() + " 2 60");
   std::printf("web view: %s", out.c_str());
-  EXPECT_NE(out.find("\"frames_shown\":2"), std::string::npos) << out;
+  const auto f = out.find("\"frames_shown\":");
+  ASSERT_NE(f, std::string::npos) << out;
+  EXPECT_GE(std::atoi(out.c_str() + f + 15), 2) << "the page did not play on to the second frame: " << out;
   const auto c = out.find("\"coverage\":");
   ASSERT_NE(c, std::string::npos) << out;
   const double coverage = std::atof(out.c_str() + c + 11);
