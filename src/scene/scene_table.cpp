@@ -354,4 +354,11 @@ void parse_object_color(const SceneTable& t, ObjectSpec& o) {
   t.check(o.opacity > 0 && o.opacity < 1, "opacity", "must be in (0, 1), got " + fmt_number(o.opacity));
 }
 
+bool objects_use_solver(const SceneTable& root, const std::string& solver, const std::string& default_solver) {
+  if (root.type_of("object") != "array") return false;  // a malformed [[object]] is reported with the objects
+  for (const SceneTable& o : root.tables("object", "[[object]]"))
+    if (o.type_of("solver") == "string" ? *o.string("solver") == solver : default_solver == solver) return true;
+  return false;
+}
+
 }  // namespace splatsim

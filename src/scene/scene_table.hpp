@@ -72,6 +72,11 @@ class SceneTable {
   std::string file_;
 };
 
+// Whether any [[object]] of the scene file names `solver` (objects without a `solver` key count
+// for `default_solver`). The owned tables are parsed before the objects: a solver's table checks
+// that only matter when it runs (its grid against the domain) ask this first.
+bool objects_use_solver(const SceneTable& root, const std::string& solver, const std::string& default_solver);
+
 // Shortest decimal form that reads back as the same double: 0.5, 1500, -9.81, 2.5e-07.
 std::string fmt_number(double v);
 std::string join_names(const std::vector<std::string>& names);

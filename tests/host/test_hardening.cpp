@@ -153,3 +153,21 @@ TEST_F(Hardening, MoreThan1e8FramesIsRefused) {
   EXPECT_NE(r.err.find("frames: more than the 1e8"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
+
+// A 50 m sphere at gaussian_spacing 1e-4 m would need 3e12 surfels: the count overflowed an int
+// and the body was exported with none; now a named error. The 200 m domain of this rigid-only
+// scene is fine: the MPM grid bound (4 to 1024 cells per axis) applies only to scenes with MPM
+// objects (and SPH's to scenes with SPH objects).
+TEST_F(Hardening, SurfelCountOverflowIsNamedAndRigidOnlyScenesHaveNoMpmGridBound) {
+  const std::string scene = "[simulation]\nduration = 0.05\n[domain]\nmin = [-100, -100, -100]\nmax = [100, 100, 100]\n"
+                            "[output]\nhdf5 = false\n[[object]]\nname = \"s\"\nsolver = \"rigid\"\nshape = \"sphere\"\n"
+                            "center = [0, 0, 60]\nradius = 50\nmaterial = { density = 1000 }\ngaussian_spacing = ";
+  write("big.toml", scene + "1e-4\n");
+  const Cli r = run("run big.toml --out out");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("object[0].gaussian_spacing: object 's': 3.14e+12 surface Gaussians"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  write("big.toml", scene + "1\n");
+  const Cli ok = run("run big.toml --out out");
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}

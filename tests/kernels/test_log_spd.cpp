@@ -43,6 +43,29 @@ std::vector<Mat3<double>> stretches(double strain, int n, std::vector<Vec3<doubl
   }
   return out;
 }
+
+// log(F F^T) of each F on the test's execution space (a free function: nvcc takes no device
+// lambda inside a TEST body).
+void log_on_device(const std::vector<Mat3<double>>& Fs, const Kokkos::View<double* [3][3], TestExecSpace>& L,
+                   const Kokkos::View<int*, TestExecSpace>& ok) {
+  const int n = static_cast<int>(Fs.size());
+  Kokkos::View<double* [3][3], TestExecSpace> F("F", n);
+  auto hF = Kokkos::create_mirror_view(F);
+  for (int c = 0; c < n; ++c)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) hF(c, a, b) = Fs[size_t(c)](a, b);
+  Kokkos::deep_copy(F, hF);
+  Kokkos::parallel_for(
+      Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int c) {
+        Mat3<double> f;
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) f(a, b) = F(c, a, b);
+        Mat3<double> l;
+        ok(c) = log_spd_near_identity(mul_abt(f, f), l);
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) L(c, a, b) = l(a, b);
+      });
+}
 }  // namespace
 
 TEST(LogSpd, MatchesTheSpectralLogarithmFromTinyStrainsToTheLimit) {
@@ -50,23 +73,9 @@ TEST(LogSpd, MatchesTheSpectralLogarithmFromTinyStrainsToTheLimit) {
     std::vector<Vec3<double>> e;
     const std::vector<Mat3<double>> Fs = stretches(strain, 200, e);
     const int n = static_cast<int>(Fs.size());
-    Kokkos::View<double* [3][3], TestExecSpace> F("F", n), L("L", n);
+    Kokkos::View<double* [3][3], TestExecSpace> L("L", n);
     Kokkos::View<int*, TestExecSpace> ok("ok", n);
-    auto hF = Kokkos::create_mirror_view(F);
-    for (int c = 0; c < n; ++c)
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) hF(c, a, b) = Fs[size_t(c)](a, b);
-    Kokkos::deep_copy(F, hF);
-    Kokkos::parallel_for(
-        Kokkos::RangePolicy<TestExecSpace>(0, n), KOKKOS_LAMBDA(const int c) {
-          Mat3<double> f;
-          for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) f(a, b) = F(c, a, b);
-          Mat3<double> l;
-          ok(c) = log_spd_near_identity(mul_abt(f, f), l);
-          for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) L(c, a, b) = l(a, b);
-        });
+    log_on_device(Fs, L, ok);
     auto hL = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), L);
     auto hok = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ok);
     double worst = 0;

@@ -66,7 +66,9 @@ Params parse_mpm_table(const SceneTable* own, const SceneTable& root, const Scen
   SourceLoc where{root.file(), 1, 1};
   if (own) where = own->loc("cell_size");
   else if (auto d = root.table("domain")) where = d->loc("max");
-  for (int a = 0; a < 3; ++a) {
+  // Only a scene with MPM objects has the grid (cell_size alone also sets the fill grid of splat
+  // rigid bodies, which has no such bound).
+  for (int a = 0; a < 3 && objects_use_solver(root, "mpm", ObjectSpec{}.solver); ++a) {
     const double n = (scene.domain.max[a] - scene.domain.min[a]) / m.cell_size;
     if (n < 4 * (1 - 1e-9) || n > 1024 * (1 + 1e-9))
       throw SceneError(where, "mpm.cell_size",

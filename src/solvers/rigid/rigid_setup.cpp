@@ -416,8 +416,13 @@ RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const
   for (const RigidObjectInit& init : s.objects) {
     const ObjectSpec& o = scene.objects[static_cast<std::size_t>(init.scene_index)];
     if (o.from_splat || rigid_spec(o).gaussian_spacing <= 0) continue;
-    append_surface_gaussians(s.model, st, init.range.shape_begin, init.range.shape_end, rigid_spec(o).gaussian_spacing, o.color,
-                             o.opacity, static_cast<std::uint64_t>(init.scene_index) + 1, s.surfels);
+    try {
+      append_surface_gaussians(s.model, st, init.range.shape_begin, init.range.shape_end, rigid_spec(o).gaussian_spacing,
+                               o.color, o.opacity, static_cast<std::uint64_t>(init.scene_index) + 1, s.surfels);
+    } catch (const SurfelCountError& e) {
+      throw SceneError(o.loc, "object[" + std::to_string(init.scene_index) + "].gaussian_spacing",
+                       "object '" + o.name + "': " + e.what());
+    }
   }
   return s;
 }

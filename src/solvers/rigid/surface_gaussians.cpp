@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+#include <string>
 
 namespace splatsim {
 
@@ -10,6 +12,14 @@ using rigid::M3;
 using rigid::V3;
 
 namespace {
+
+constexpr double kMaxSurfelsPerShape = 5e7;  // 1.2 GB of exported Gaussians
+
+std::string fmt_count(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
 
 struct Surfel {
   V3 x, n;  // shape frame
@@ -21,7 +31,14 @@ void sample_shape(const rigid::CollisionShape& s, const rigid::ShapeMesh* mesh, 
   std::uniform_real_distribution<double> u(0, 1);
   std::normal_distribution<double> g(0, 1);
   const double kPi = 3.14159265358979323846;
-  auto count = [&](double area) { return static_cast<int>(std::ceil(area / (spacing * spacing))); };
+  auto count = [&](double area) {  // in double first: a large shape at a fine spacing overflows an int
+    const double n = std::ceil(area / (spacing * spacing));
+    if (!(n <= kMaxSurfelsPerShape))
+      throw SurfelCountError(fmt_count(n) + " surface Gaussians for a shape of " + fmt_count(area) +
+                             " m^2 at gaussian_spacing = " + fmt_count(spacing) + " m (at most " +
+                             fmt_count(kMaxSurfelsPerShape) + " per shape): use a larger gaussian_spacing");
+    return static_cast<int>(n);
+  };
   auto on_sphere = [&]() {
     V3 d{{g(rng), g(rng), g(rng)}};
     return (1.0 / std::max(norm(d), 1e-12)) * d;

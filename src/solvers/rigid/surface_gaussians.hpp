@@ -6,6 +6,7 @@
 // (rigid::shape_collides false: MJCF visual geoms, URDF <visual>) where it has any, else its
 // collision shapes.
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "io/gaussian_cloud.hpp"
@@ -17,6 +18,11 @@ namespace splatsim {
 struct SurfaceGaussians {
   std::shared_ptr<GaussianCloud> cloud;  // rest Gaussians, world frame at the start (sh degree 0)
   std::vector<int> link;                 // per Gaussian: the link it rides (-1: fixed in the world)
+};
+
+// Thrown when a shape would get more surfels than the exporter takes (the caller names the object).
+struct SurfelCountError : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Appends to `out` the surfels of shapes [shape_begin, shape_end) of `m` at the link poses `st`.

@@ -38,7 +38,7 @@ Params parse_sph_table(const SceneTable* own, const SceneTable& root, const Scen
   // The neighbour-search grid: cells of size h over the domain, at most 1024 per axis.
   SourceLoc where{root.file(), 1, 1};
   if (own) where = own->loc("particle_radius");
-  for (int a = 0; a < 3; ++a) {
+  for (int a = 0; a < 3 && objects_use_solver(root, "sph", ObjectSpec{}.solver); ++a) {  // only with SPH objects
     const double n = (scene.domain.max[a] - scene.domain.min[a]) / s.support();
     if (n > 1024 * (1 + 1e-9))
       throw SceneError(where, "sph.particle_radius",
