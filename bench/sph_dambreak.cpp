@@ -4,9 +4,12 @@
 // particle radius r (default 0.0064 m: lattice spacing 0.0128 m, 31 x 31 x 62 = 59,582
 // particles), h = 4 r, cubic spline; max_dt 1e-3, cfl 0.4; DFSPH tolerances 0.01 % (density)
 // and 0.1 % (divergence); WCSPH stiffness 1e4 m^2/s^2. The clock runs over `steps` substeps after
-// `warmup` substeps from the start of the release.
+// `warmup` substeps from the start of the release. Besides the wall time it prints the process's
+// CPU time per substep (all threads together): on a machine shared with other jobs, the 1-thread
+// CPU time is the steadier figure for comparing two versions.
 // Usage: bench_sph_dambreak [r] [steps] [warmup]
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -50,14 +53,17 @@ int main(int argc, char** argv) {
     const double t0 = world.time();
     Kokkos::fence();
     const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu0 = std::clock();
     for (int k = 0; k < steps; ++k) world.substep(1e30);
     Kokkos::fence();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double cpu = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const auto& c = s.solve_counters();
     const double n = double(s.particle_count());
-    std::printf("%s: %zu particles, %.2f ms per substep, %.3g particle-steps/s, mean dt %.3g s, simulated %.4f s",
-                method.c_str(), s.particle_count(), 1e3 * wall / steps, n * steps / wall, (world.time() - t0) / steps,
-                world.time());
+    std::printf("%s: %zu particles, %.2f ms per substep (CPU %.2f ms), %.3g particle-steps/s, mean dt %.3g s, simulated "
+                "%.4f s",
+                method.c_str(), s.particle_count(), 1e3 * wall / steps, 1e3 * cpu / steps, n * steps / wall,
+                (world.time() - t0) / steps, world.time());
     if (method == "dfsph")
       std::printf(", iterations per substep: divergence %.2f, density %.2f",
                   double(c.divergence_iterations - c0.divergence_iterations) / steps,
