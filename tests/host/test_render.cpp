@@ -6,7 +6,7 @@
 //    their depths gives the other order's colour;
 //  - SH degree 1: the colour seen from two directions is 0.5 + C0 k0 - C1 y k1 + C1 z k2 - C1 x k3;
 //  - the trained donut splat covers a known fraction of the frame with a mean colour near the
-//    mean f_dc colour; `splatsim render` writes bit-identical PNGs on two runs (2 threads).
+//    mean f_dc colour; `splatsim render` writes bit-identical PNGs on two runs (2 threads) and with 1 thread.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -239,6 +239,11 @@ TEST(Render, CliWritesBitIdenticalFramesAndRejectsABadCamera) {
   if (run("command -v ffmpeg > /dev/null 2>&1") == 0) EXPECT_TRUE(fs::exists(dir / "preview" / "preview.mp4"));
   ASSERT_EQ(run(exe + " --size 320x240 --no-video --quiet > /dev/null"), 0);
   EXPECT_TRUE(slurp(png) == first) << "second render differs";
+  // Unique sort keys: the image does not depend on the thread count either.
+  ASSERT_EQ(run("OMP_NUM_THREADS=1 " + std::string(SPLATSIM_EXE) + " render " + dir.string() +
+                " --size 320x240 --no-video --quiet > /dev/null"),
+            0);
+  EXPECT_TRUE(slurp(png) == first) << "1-thread render differs from the 2-thread one";
   EXPECT_EQ(run(exe + " --camera 1,2,3 --quiet > /dev/null 2>&1"), 2);
   EXPECT_EQ(run(exe + " --camera 0,0,0,0,0,0 --quiet > /dev/null 2>&1"), 2);
   EXPECT_EQ(run(std::string(SPLATSIM_EXE) + " render " + (dir / "nothing").string() + " > /dev/null 2>&1"), 2);
