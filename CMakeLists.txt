@@ -15,6 +15,10 @@ set_property(CACHE SPLATSIM_BACKEND PROPERTY STRINGS default serial openmp cuda 
 option(SPLATSIM_SINGLE_PRECISION "Simulate in float instead of double" OFF)
 option(SPLATSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPLATSIM_BUILD_BENCH "Build the benchmark programs" ON)
+# Host code compiled for the building machine's instruction set (AVX2 / AVX-512, FMA): the MPM
+# particle loops gain from it (docs/performance.md). Turn off for binaries that must run on
+# other CPUs; CUDA and HIP builds ignore it.
+option(SPLATSIM_NATIVE_ARCH "Compile host code with -march=native" OFF)
 
 # Solvers and couplers in this build, each ON by default. A solver is the folder
 # src/solvers/<name>/; a coupler the folder src/couplers/<name>/, built only when it and every
@@ -75,6 +79,7 @@ set(SPLATSIM_SCENES_NEED_mpm test_cli_bad_input test_shipped_scenes test_splat_t
 set(SPLATSIM_SCENES_NEED_rigid test_cli_bad_input test_shipped_scenes test_hdf5_state test_scene
     test_scene_keys test_world)
 set(SPLATSIM_SCENES_NEED_xpbd test_shipped_scenes)  # scenes/cloth_over_dome.toml
+set(SPLATSIM_SCENES_NEED_sph test_shipped_scenes)  # scenes/dam_break_pillar.toml
 function(splatsim_needs_missing_solver src result)
   get_filename_component(_name ${src} NAME_WE)
   file(READ ${src} _text)
@@ -108,6 +113,14 @@ if(NOT SPLATSIM_BACKEND STREQUAL "default")
   endif()
 endif()
 message(STATUS "splatsim: engine execution space: ${SPLATSIM_BACKEND}")
+if(SPLATSIM_NATIVE_ARCH AND NOT SPLATSIM_BACKEND MATCHES "^(cuda|hip)$")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native SPLATSIM_HAVE_MARCH_NATIVE)
+  if(SPLATSIM_HAVE_MARCH_NATIVE)
+    add_compile_options(-march=native -ffp-contract=off)
+  endif()
+  message(STATUS "splatsim: -march=native: ${SPLATSIM_HAVE_MARCH_NATIVE}")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
