@@ -134,6 +134,11 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   if (has_static) background = read_gaussian_ply((ply / "static.ply").string());
   const fs::path out = run / "preview";
   fs::create_directories(out);
+  // PNGs of an earlier render (a longer run in the same folder) would end up in the video.
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("frame_", 0) == 0 && e.path().extension() == ".png") fs::remove(e.path());
+  }
   r.png_dir = out.string();
 
   SplatRasterizer raster;
