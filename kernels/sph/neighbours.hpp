@@ -1,9 +1,10 @@
 #pragma once
 // Fixed-radius neighbour lists from the shared cell list (kernels/spatial/cell_list.hpp) with
-// cells of size >= h, for particles already sorted in cell order (cell c holds the indices
-// start(c) .. start(c + 1) - 1): each particle walks the 27 cells around its own. Lists are in
-// increasing index order (cell by cell, in a fixed order), so sums over them do not depend on
-// the thread count.
+// cells of size >= h / reach, for particles already sorted in cell order (cell c holds the
+// indices start(c) .. start(c + 1) - 1): each particle walks the (2 reach + 1)^3 cells around its
+// own (reach 2, cells of h/2: 15.6 h^3 of candidates against 27 h^3 for the 27 cells of size h).
+// Lists are in increasing index order (cell by cell, in a fixed order), so sums over them do not
+// depend on the thread count.
 #include "kernels/sph/state.hpp"
 
 namespace splatsim::sph {
@@ -12,7 +13,7 @@ namespace splatsim::sph {
 // most nbr.extent(1) entries: a larger return value means the caller must grow nbr and rerun).
 template <class Exec, class T, class Device>
 int build_neighbours(const Exec& exec, const Particles<T, Device>& p, const spatial::CellGrid<T>& g,
-                     const spatial::CellList<Device>& cells, T h) {
+                     const spatial::CellList<Device>& cells, T h, int reach) {
   const auto x = p.x;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
@@ -26,13 +27,13 @@ int build_neighbours(const Exec& exec, const Particles<T, Device>& p, const spat
         const T xi = x(i, 0), yi = x(i, 1), zi = x(i, 2);
         const int ci = g.axis_cell(0, xi), cj = g.axis_cell(1, yi), ck = g.axis_cell(2, zi);
         int k = 0;
-        for (int a = ci - 1; a <= ci + 1; ++a) {
+        for (int a = ci - reach; a <= ci + reach; ++a) {
           if (a < 0 || a >= g.n[0]) continue;
-          for (int b = cj - 1; b <= cj + 1; ++b) {
+          for (int b = cj - reach; b <= cj + reach; ++b) {
             if (b < 0 || b >= g.n[1]) continue;
-            // cells (a, b, cj-1 .. cj+1) are consecutive in the flat index: one range
-            const int c0 = g.flat(a, b, ck > 0 ? ck - 1 : 0);
-            const int c1 = g.flat(a, b, ck + 1 < g.n[2] ? ck + 1 : g.n[2] - 1);
+            // cells (a, b, ck-reach .. ck+reach) are consecutive in the flat index: one range
+            const int c0 = g.flat(a, b, ck - reach > 0 ? ck - reach : 0);
+            const int c1 = g.flat(a, b, ck + reach < g.n[2] ? ck + reach : g.n[2] - 1);
             for (int j = start(c0); j < start(c1 + 1); ++j) {
               if (j == i) continue;
               const T dx = xi - x(j, 0), dy = yi - x(j, 1), dz = zi - x(j, 2);

@@ -20,7 +20,10 @@ namespace splatsim {
 namespace {
 constexpr int kTableSamples = 257;
 constexpr int kMinNeighboursDivergence = 20;  // SPlisHSPlasH's particle-deficiency rule (3-D)
-constexpr double kDensityBlowUp = 1.5;         // rho / rho0 beyond this is a failed simulation
+constexpr double kDensityBlowUp = 1.5;
+// The neighbour walk's cells are h / kNeighbourReach wide and it visits (2 kNeighbourReach + 1)^3
+// of them: 2 (125 cells of h/2) takes 42 % fewer candidates than 1 (27 cells of h).
+constexpr int kNeighbourReach = 2;         // rho / rho0 beyond this is a failed simulation
 // Jacobi relaxation of both solves: unrelaxed sweeps (omega = 1) diverge in a thin slab between
 // walls (a dam break 4 particles thick reached 88 m/s in its first solve); 0.5 converges there.
 constexpr double kOmega = 0.5;
@@ -218,14 +221,15 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
   Kokkos::deep_copy(p_.rho, hr0);
   max_v2_ = Real(max_v2);
 
-  // Neighbour grid: cells of size >= h over the domain.
+  // Neighbour grid: cells of size >= h / kNeighbourReach over the domain.
   int cells[3];
   Real origin[3];
+  const double hc = h / kNeighbourReach;
   for (int a = 0; a < 3; ++a) {
-    cells[a] = std::max(1, static_cast<int>(std::floor((scene.domain.max[a] - scene.domain.min[a]) / h)));
+    cells[a] = std::max(1, static_cast<int>(std::floor((scene.domain.max[a] - scene.domain.min[a]) / hc)));
     origin[a] = lo_[a];
   }
-  Real cell = Real(h);
+  Real cell = Real(hc);
   for (int a = 0; a < 3; ++a) cell = std::max(cell, Real((scene.domain.max[a] - scene.domain.min[a]) / cells[a]));
   grid_ = spatial::make_cell_grid(origin, cell, cells);
   scratch3_ = make_view<decltype(scratch3_)>("splatsim::sph::scratch3", n);
@@ -275,7 +279,7 @@ void SphSolver::sort_and_search(const ExecSpace& exec) {
     // Cell c now holds start(c) .. start(c + 1) - 1 (the neighbour search's assumption).
   }
   for (;;) {
-    const int most = sph::build_neighbours(exec, p_, grid_, cells_, kernel_.h);
+    const int most = sph::build_neighbours(exec, p_, grid_, cells_, kernel_.h, kNeighbourReach);
     if (most <= static_cast<int>(p_.nbr.extent(1))) break;
     p_.nbr = decltype(p_.nbr)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::sph::nbr"),
                               static_cast<size_t>(p_.size()), static_cast<size_t>(most + 16));
