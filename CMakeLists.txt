@@ -80,7 +80,6 @@ set(SPLATSIM_SCENES_NEED_rigid test_cli_bad_input test_shipped_scenes test_hdf5_
     test_scene_keys test_world)
 set(SPLATSIM_SCENES_NEED_xpbd test_shipped_scenes)  # scenes/cloth_over_dome.toml
 set(SPLATSIM_SCENES_NEED_sph test_shipped_scenes)  # scenes/dam_break_pillar.toml
-set(SPLATSIM_SCENES_NEED_sph test_shipped_scenes)  # scenes/dam_break_pillar.toml
 function(splatsim_needs_missing_solver src result)
   get_filename_component(_name ${src} NAME_WE)
   file(READ ${src} _text)
