@@ -1,5 +1,6 @@
 #pragma once
 // Reductions over particles for guards, tests and the energy budget (not in the hot loop).
+#include "kernels/diagnostics/particle_moments.hpp"
 #include "kernels/mpm/state.hpp"
 
 namespace splatsim::mpm {
@@ -78,29 +79,10 @@ double elastic_energy(const Exec& exec, int begin, int end, const Particles<T, D
   return e;
 }
 
-// Mass-weighted sums: out[0] = mass, out[1..3] = momentum, out[4] = kinetic energy,
-// out[5..7] = sum m x (for the centre of mass and potential energy).
+// Mass, momentum, kinetic energy and sum m x of the particles (kernels/diagnostics).
 template <class Exec, class T, class Device>
 void particle_moments(const Exec& exec, const Particles<T, Device>& p, double out[8]) {
-  const auto x = p.x;
-  const auto v = p.v;
-  const auto mass = p.mass;
-  for (int c = 0; c < 8; ++c) {
-    double s = 0;
-    Kokkos::parallel_reduce(
-        "splatsim::mpm::particle_moments", Kokkos::RangePolicy<Exec>(exec, 0, p.size()),
-        KOKKOS_LAMBDA(const int pi, double& sum) {
-          const double m = mass(pi);
-          double val = 0;
-          if (c == 0) val = m;
-          else if (c < 4) val = m * v(pi, c - 1);
-          else if (c == 4) val = 0.5 * m * (v(pi, 0) * v(pi, 0) + v(pi, 1) * v(pi, 1) + v(pi, 2) * v(pi, 2));
-          else val = m * x(pi, c - 5);
-          sum += val;
-        },
-        s);
-    out[c] = s;
-  }
+  splatsim::particle_moments(exec, p.size(), p.x, p.v, p.mass, out);
 }
 
 }  // namespace splatsim::mpm

@@ -1,5 +1,6 @@
 #pragma once
 // Reductions for the guards, the energy budget and tests (not in the hot loop).
+#include "kernels/diagnostics/particle_moments.hpp"
 #include "kernels/sph/state.hpp"
 
 namespace splatsim::sph {
@@ -27,28 +28,10 @@ int first_bad_particle(const Exec& exec, const Particles<T, Device>& p, const T 
   return first >= n ? -1 : first;  // the Min reducer starts from INT_MAX
 }
 
-// out[0] = sum m, out[1..3] = momentum, out[4] = kinetic energy, out[5..7] = sum m x.
+// Mass, momentum, kinetic energy and sum m x of the particles (kernels/diagnostics).
 template <class Exec, class T, class Device>
 void particle_moments(const Exec& exec, const Particles<T, Device>& p, double out[8]) {
-  const auto x = p.x;
-  const auto v = p.v;
-  const auto mass = p.mass;
-  for (int c = 0; c < 8; ++c) {
-    double s = 0;
-    Kokkos::parallel_reduce(
-        "splatsim::sph::moments", Kokkos::RangePolicy<Exec>(exec, 0, p.size()),
-        KOKKOS_LAMBDA(const int i, double& sum) {
-          const double m = mass(i);
-          double val = 0;
-          if (c == 0) val = m;
-          else if (c < 4) val = m * v(i, c - 1);
-          else if (c == 4) val = 0.5 * m * (v(i, 0) * v(i, 0) + v(i, 1) * v(i, 1) + v(i, 2) * v(i, 2));
-          else val = m * x(i, c - 5);
-          sum += val;
-        },
-        s);
-    out[c] = s;
-  }
+  splatsim::particle_moments(exec, p.size(), p.x, p.v, p.mass, out);
 }
 
 }  // namespace splatsim::sph

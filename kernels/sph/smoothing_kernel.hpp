@@ -2,7 +2,7 @@
 // SPH smoothing kernels in 3-D with compact support radius h (SPlisHSPlasH's convention: W is
 // zero for r >= h; the particle radius r_p gives h = 4 r_p by default). Cubic spline (Monaghan
 // 1992, normalised 8 / (pi h^3)) and Wendland C2 (Wendland 1995, 21 / (2 pi h^3)). Copied by
-// value into kernels; the kind is a runtime switch (one instantiation, no virtual calls).
+// value into kernels; the kind is a runtime switch (one instantiation, no dynamic dispatch).
 #include "backends/kokkos_compat.hpp"
 
 namespace splatsim::sph {

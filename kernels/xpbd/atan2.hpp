@@ -1,6 +1,6 @@
 #pragma once
 // atan2 for device code, as a branch-light rational approximation (Cephes atan: range reduction to
-// |x| <= 0.66 about 0, pi/4 and pi/2, a (4, 5) rational in x^2; within 4.5e-16 rad of std::atan2,
+// |x| <= 0.66 about 0, pi/4 and pi/2, a (4, 5) rational in x^2; within 4.5e-16 rad of the C library atan2,
 // tests/host/test_xpbd_constraints.cpp). About 5x faster than the library call, and the same on
 // every backend (kmath has no atan2 yet).
 #include "backends/kokkos_compat.hpp"
