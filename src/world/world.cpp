@@ -32,10 +32,27 @@ std::size_t World::particle_count() const {
   return n;
 }
 
-double World::next_dt() const {
+double World::next_dt() const { return dt_and_limiter(nullptr); }
+
+std::string World::dt_limiter() const {
+  std::string who;
+  dt_and_limiter(&who);
+  return who;
+}
+
+double World::dt_and_limiter(std::string* who) const {
   double dt = sim_.max_dt;
-  for (const auto& s : solvers_) dt = std::min(dt, s->stable_dt(sim_.cfl));
-  for (const auto& c : couplers_) dt = std::min(dt, c.coupler->stable_dt(sim_.cfl));
+  if (who) *who = "simulation.max_dt";
+  for (const auto& s : solvers_) {
+    const double d = s->stable_dt(sim_.cfl);
+    if (d < dt && who) *who = "solver '" + s->name() + "'";
+    dt = std::min(dt, d);
+  }
+  for (const auto& c : couplers_) {
+    const double d = c.coupler->stable_dt(sim_.cfl);
+    if (d < dt && who) *who = "coupler '" + c.plan.mechanism + "'";
+    dt = std::min(dt, d);
+  }
   return dt;
 }
 
@@ -59,20 +76,6 @@ double World::substep(double dt_limit) {
   ++steps_;
   for (const auto& s : solvers_) s->check(ctx);
   return ctx.dt;
-}
-
-std::string World::dt_limiter() const {
-  double dt = sim_.max_dt;
-  std::string who = "simulation.max_dt";
-  for (const auto& s : solvers_) {
-    const double d = s->stable_dt(sim_.cfl);
-    if (d < dt) dt = d, who = "solver '" + s->name() + "'";
-  }
-  for (const auto& c : couplers_) {
-    const double d = c.coupler->stable_dt(sim_.cfl);
-    if (d < dt) dt = d, who = "coupler '" + c.plan.mechanism + "'";
-  }
-  return who;
 }
 
 void World::advance_to(double t_end, const std::function<void()>& tick) {

@@ -54,6 +54,7 @@ class World {
   std::vector<std::unique_ptr<Solver>> solvers_;
   std::vector<PlannedCoupler> couplers_;  // in (slot, order) order
   void couple(CouplingSlot slot, const StepContext& ctx);
+  double dt_and_limiter(std::string* who) const;  // next_dt(), and who sets it when who != null
   double time_ = 0;
   double last_dt_ = 0;
   std::int64_t steps_ = 0;
