@@ -92,15 +92,25 @@ Assets load_assets(const Scene& scene) {
   a.object_gaussians.resize(scene.objects.size());
   load_meshes(scene, a);
   if (scene.splat.file.empty()) return a;
-  auto cloud_rw = std::make_shared<GaussianCloud>();
+  auto as_read = std::make_shared<GaussianCloud>();
   try {
-    *cloud_rw = read_gaussian_ply(scene.splat.file);
+    *as_read = read_gaussian_ply(scene.splat.file);
   } catch (const InputError& e) {
     throw SceneError(scene.splat.loc, "splat.file", e.what());
   }
+  a.splat_transform = splat_transform_of(scene.splat);
+  auto cloud_rw = std::make_shared<GaussianCloud>(*as_read);
+  to_simulation_frame(*cloud_rw, a.splat_transform);
   double diag = 0;
   for (int ax = 0; ax < 3; ++ax) diag += std::pow(scene.domain.max[ax] - scene.domain.min[ax], 2);
   a.health = sanitize(*cloud_rw, a.skipped, std::sqrt(diag));
+  // Keep the values as read for the background's output only when the cloud was changed.
+  if (a.splat_transform.identity() && a.health.zero_rotation == 0 && a.health.absurd_scale == 0) {
+    a.splat_as_read = cloud_rw;
+    as_read.reset();
+  } else {
+    a.splat_as_read = std::move(as_read);
+  }
   auto warn = [&](std::size_t n, const std::string& what) {
     if (n) a.warnings.push_back(scene.splat.file + ": " + std::to_string(n) + " Gaussian(s) " + what);
   };
@@ -136,6 +146,8 @@ Assets load_assets(const Scene& scene) {
       }
     a.object_gaussians[i] = std::move(mine);
   }
+  if (scene.splat.collider.enabled)
+    a.background = std::make_shared<const BackgroundSdf>(background_sdf(scene, cloud, a.moving, a.skipped));
   return a;
 }
 

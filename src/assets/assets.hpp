@@ -9,6 +9,8 @@
 #include "assets/mesh.hpp"
 #include "io/gaussian_cloud.hpp"
 #include "scene/scene.hpp"
+#include "splat/background_collider.hpp"
+#include "splat/splat_transform.hpp"
 
 namespace splatsim {
 
@@ -20,7 +22,10 @@ struct SplatHealth {
 };
 
 struct Assets {
-  std::shared_ptr<const GaussianCloud> splat;                 // null when the scene has none
+  std::shared_ptr<const GaussianCloud> splat;                 // null when the scene has none; in the simulation frame
+  std::shared_ptr<const GaussianCloud> splat_as_read;         // the file's values untouched (the same cloud when nothing changed)
+  SplatTransform splat_transform;                             // capture -> simulation frame ([splat] scale, rotation, translation)
+  std::shared_ptr<const BackgroundSdf> background;            // [splat.collider]; null without one
   std::vector<std::vector<std::uint32_t>> object_gaussians;   // per scene object: splat indices it took
   std::vector<std::uint8_t> moving;                           // per splat Gaussian: 1 if an object took it
   std::vector<std::uint8_t> skipped;                          // per splat Gaussian: 1 if unusable (non-finite)

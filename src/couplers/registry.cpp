@@ -19,6 +19,9 @@ const CouplerRegistry& CouplerRegistry::builtin() {
 #if SPLATSIM_WITH_SDF_IMPULSE
     register_sdf_impulse_coupler(r);
 #endif
+#if SPLATSIM_WITH_GRID_EXCHANGE
+    register_grid_exchange_coupler(r);
+#endif
     return r;
   }();
   return registry;

@@ -16,6 +16,7 @@
 #include "common/errors.hpp"
 #include "io/png_image.hpp"
 #include "io/ply_gaussians.hpp"
+#include "splat/splat_transform.hpp"
 #include "render/camera_keys.hpp"
 #include "render/splat_rasterizer.hpp"
 #include "scene/scene.hpp"
@@ -96,10 +97,13 @@ PreviewCamera preview_camera(const std::string& run_dir, const std::string& scen
   c.fps = have_scene ? scene.sim.fps / std::max(scene.output.every, 1) : 30.0;
   if (!c.spec.has_position) {
     const fs::path stat = fs::path(run_dir) / "ply" / "static.ply";
+    const SplatTransform tf = have_scene ? splat_transform_of(scene.splat) : SplatTransform{};
     GaussianCloud background, frame = read_gaussian_ply(first_frame);
+    to_simulation_frame(frame, tf);
     std::vector<const GaussianCloud*> clouds{&frame};
     if (fs::exists(stat)) {
       background = read_gaussian_ply(stat.string());
+      to_simulation_frame(background, tf);
       clouds.push_back(&background);
     }
     c.spec = frame_on_bounds(c.spec, clouds);
@@ -129,9 +133,14 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   if (!opt.camera.empty()) parse_camera_option(opt.camera, cam);
   r.fps = have_scene ? scene.sim.fps / std::max(scene.output.every, 1) : 30.0;
 
+  // Frames are written in the capture's frame; the camera is in the simulation's ([splat] transform).
+  const SplatTransform tf = have_scene ? splat_transform_of(scene.splat) : SplatTransform{};
   GaussianCloud background;
   const bool has_static = fs::exists(ply / "static.ply");
-  if (has_static) background = read_gaussian_ply((ply / "static.ply").string());
+  if (has_static) {
+    background = read_gaussian_ply((ply / "static.ply").string());
+    to_simulation_frame(background, tf);
+  }
   const fs::path out = run / "preview";
   fs::create_directories(out);
   // PNGs of an earlier render (a longer run in the same folder) would end up in the video.
@@ -153,7 +162,8 @@ PreviewResult render_preview(const PreviewOptions& opt) {
       return d;
     };
     auto t = f0;
-    const GaussianCloud moving = read_gaussian_ply(frames[i].string());
+    GaussianCloud moving = read_gaussian_ply(frames[i].string());
+    to_simulation_frame(moving, tf);
     const double read_s = lap(t);
     std::vector<const GaussianCloud*> clouds;
     if (has_static) clouds.push_back(&background);

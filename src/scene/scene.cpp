@@ -74,6 +74,44 @@ void parse_output(const Table& t, OutputSpec& o) {
   o.every = static_cast<int>(every);
 }
 
+void parse_background_collider(const Table& t, const Scene& s, BackgroundColliderSpec& c) {
+  t.allow_only({"min", "max", "cell_size", "threshold", "thickness", "boundary", "friction"});
+  c.enabled = true;
+  c.loc = t.loc();
+  c.min = t.vec3("min").value_or(s.domain.min);
+  c.max = t.vec3("max").value_or(s.domain.max);
+  for (int a = 0; a < 3; ++a)
+    t.check(c.max[a] > c.min[a], "max", std::string("must exceed min on every axis (") + "xyz"[a] + ": " +
+                                            fmt(c.min[a]) + " .. " + fmt(c.max[a]) + ")");
+  if (t.has("cell_size")) c.cell_size = positive(t, "cell_size", *t.number("cell_size"));
+  c.threshold = positive(t, "threshold", t.number("threshold", c.threshold));
+  c.thickness = t.number("thickness", c.thickness);
+  t.check(c.thickness >= 0, "thickness", "must be >= 0, got " + fmt(c.thickness));
+  if (auto b = t.choice("boundary", {"sticky", "slip", "friction"})) c.boundary = WallKind(*b);
+  if (t.has("friction")) {
+    t.check(c.boundary == WallKind::Friction, "friction", "only allowed when boundary = \"friction\"");
+    c.friction = *t.number("friction");
+    t.check(c.friction >= 0, "friction", "must be >= 0, got " + fmt(c.friction));
+  }
+  if (c.boundary != WallKind::Friction) c.friction = 0;
+}
+
+void parse_splat(const Table& t, Scene& s) {
+  t.allow_only({"file", "static", "scale", "rotation", "translation", "collider"});
+  s.splat.loc = t.loc("file");
+  const std::string file = t.required_string("file");
+  t.check(!file.empty(), "file", "must name a .ply file");
+  s.splat.file = t.resolve(file);
+  s.splat.static_every_frame = t.choice("static", {"once", "every_frame"}).value_or(0) == 1;
+  s.splat.scale = positive(t, "scale", t.number("scale", 1.0));
+  s.splat.rotation_deg = t.vec3("rotation").value_or(s.splat.rotation_deg);
+  s.splat.translation = t.vec3("translation").value_or(s.splat.translation);
+  if (t.has("collider")) {
+    t.check(t.is_table("collider"), "collider", "must be a table ([splat.collider]), got " + t.type_of("collider"));
+    parse_background_collider(*t.table("collider"), s, s.splat.collider);
+  }
+}
+
 ColliderSpec parse_collider(const Table& t) {
   t.allow_only({"name", "shape", "center", "size", "radius", "height", "normal", "file", "scale", "rotation",
                 "boundary", "friction", "resolution"});
@@ -327,14 +365,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& path, const K
   if (auto t = root.table("simulation")) parse_simulation(*t, s.sim);
   if (auto t = root.table("domain")) parse_domain(*t, s.domain);
   if (auto t = root.table("output")) parse_output(*t, s.output);
-  if (auto t = root.table("splat")) {
-    t->allow_only({"file", "static"});
-    s.splat.loc = t->loc("file");
-    const std::string file = t->required_string("file");
-    t->check(!file.empty(), "file", "must name a .ply file");
-    s.splat.file = t->resolve(file);
-    s.splat.static_every_frame = t->choice("static", {"once", "every_frame"}).value_or(0) == 1;
-  }
+  if (auto t = root.table("splat")) parse_splat(*t, s);
   // Owned tables, in registration order; each owner gets its table or, when absent, nothing
   // (its defaults).
   for (const TableKeys& tk : keys.tables()) {

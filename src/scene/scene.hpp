@@ -136,9 +136,27 @@ struct ColliderSpec {
   SourceLoc loc;
 };
 
+// The splat's static background (Gaussians no object takes) as a collider for every solver: the
+// signed distance field of its opacity occupancy inside a region of interest.
+struct BackgroundColliderSpec {
+  bool enabled = false;
+  Vec3d min{0, 0, 0}, max{0, 0, 0};  // m, simulation frame: the region (default: the domain)
+  double cell_size = 0;           // m, occupancy grid; 0: mpm.cell_size if the scene has one, else 1/64 of the region's longest side
+  double threshold = 0.3;         // opacity field d(x) above which a cell is solid
+  double thickness = 0;           // m: the surface is moved this far out of the occupied cells (seals thin or holey surfaces)
+  WallKind boundary = WallKind::Friction;
+  double friction = 0.5;
+  SourceLoc loc;
+};
+
 struct SplatSpec {
   std::string file;               // the 3DGS .ply (resolved against the scene file's directory); empty: none
   bool static_every_frame = false;  // Gaussians no object takes: written once (static.ply) or every frame
+  // Placement of the capture in the simulation frame, x_sim = scale R x_capture + translation.
+  double scale = 1;               // capture units -> m
+  Vec3d rotation_deg{0, 0, 0};    // extrinsic x-y-z Euler angles
+  Vec3d translation{0, 0, 0};     // m
+  BackgroundColliderSpec collider;
   SourceLoc loc;
 };
 

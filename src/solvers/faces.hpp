@@ -19,14 +19,39 @@ namespace splatsim {
 struct GridFace {
   mpm::GridNodes<Real, Device> nodes;  // (mass kg, velocity m/s x3) per node
   mpm::GridGeom<Real> geom;            // origin, dx, node counts, domain box
+  // Broad phase, refreshed every predict: the bounding box of the particles at the substep's
+  // start (m; lo > hi when there are none). Nodes with mass lie within it grown by 2 dx.
+  Real lo[3] = {1, 1, 1}, hi[3] = {-1, -1, -1};
+  int readers = 0;  // couplers using the face (each adds one); with none, the box is not refreshed
 };
+
+// A scene object's particles in a ParticleFace: [begin, end).
+struct ParticleRange {
+  std::string name;
+  int begin = 0, end = 0;
+};
+
+class BodyFace;
 
 // Particles of a particle solver (SPH, XPBD): positions, velocities, masses, radii.
 struct ParticleFace {
+  std::vector<ParticleRange> objects;  // the solver's objects (name order), for couplers that name one
   Kokkos::View<Real* [3], Device> x;  // m
   Kokkos::View<Real* [3], Device> v;  // m/s
   Kokkos::View<Real*, Device> mass;   // kg
+  Kokkos::View<Real*, Device> inv_mass;  // 1/kg; 0: a kinematic (pinned) particle, which a coupler must not move
   Kokkos::View<Real*, Device> radius; // m
+  // Broad phase, refreshed every predict: the particles' bounding box at the substep's start
+  // (m; lo > hi when there are none), their largest speed then (m/s) and largest radius (m).
+  // A coupler grows the box by max_speed * dt + max_radius for the substep's reach.
+  Real lo[3] = {1, 1, 1}, hi[3] = {-1, -1, -1};
+  Real max_speed = 0, max_radius = 0;
+  int readers = 0;  // couplers using the face (each adds one); with none, the box is not refreshed
+  // Moving boundaries: a coupler joining these particles to rigid bodies (sdf_impulse_sph) points
+  // this at the bodies' face in its constructor. SPH then treats every body shape like a static
+  // collider in its density and pressure, moving with its link, and adds the reaction of that
+  // boundary pressure to the face's impulse accumulator (kernels/sph/moving_boundary.hpp).
+  BodyFace* moving_boundaries = nullptr;
 };
 
 using BodyLinkState = coupling::BodyLinkState<Real>;
@@ -50,6 +75,7 @@ struct BodyShape {
 class BodyFace {
  public:
   std::vector<BodyShape> shapes;                       // refreshed every predict
+  std::vector<std::string> link_names;                 // per link, "<object>/<link>" (RigidSolver::link_index)
   Kokkos::View<BodyLinkState*, Device> links;          // refreshed every predict
   Kokkos::View<long long* [6], Device> impulse;        // fixed point, per link
   double linear_quantum = 0;   // N s per fixed-point unit (a power of two)

@@ -202,8 +202,12 @@ FillResult fill_gaussians(const GaussianCloud& cloud, const std::vector<std::uin
     ilo[a] = mm.min_val;
     ihi[a] = mm.max_val;
   }
+  if (o.keep_inside) {
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mask);
+    res.inside.assign(h.data(), h.data() + ncells);
+  }
   res.timings.inside = seconds_since(t0);
-  if (inside == 0) {
+  if (inside == 0 || !o.sample) {
     res.timings.total = seconds_since(t_start);
     return res;
   }

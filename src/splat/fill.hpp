@@ -50,6 +50,8 @@ struct FillOptions {
   int sampler_passes = 8;          // Poisson-disk passes x darts per cell per pass (<= 252 total)
   int sampler_attempts = 6;
   long long max_grid_cells = 1LL << 28;  // opacity-grid cells allowed (9 bytes each); more throws
+  bool sample = true;              // false: stop after stage 4 (no particles), e.g. for a collider's occupancy
+  bool keep_inside = false;        // copy the inside flags to FillResult::inside
 };
 
 struct FillTimings {  // seconds, fenced
@@ -70,6 +72,7 @@ struct FillResult {
   std::size_t cavity_cells = 0;          // enclosed cells added by the cavity rule
   std::size_t inside_cells = 0;          // threshold_cells + cavity_cells
   int cavity_rounds = 0;
+  std::vector<std::uint8_t> inside;      // FillOptions::keep_inside: per cell (i * n1 + j) * n2 + k, 1 = inside
 
   // SPEC §2.2.
   double volume = 0;           // V_total = inside_cells * dx^3, m^3

@@ -109,7 +109,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     std::vector<std::uint32_t> idx;
     for (std::uint32_t g = 0; g < assets.splat->count; ++g)
       if (!assets.moving[g] && !assets.skipped[g]) idx.push_back(g);
-    background = assets.splat->subset(idx);
+    background = assets.splat_as_read->subset(idx);  // exactly as read, in the capture's frame
     if (scene.output.ply && !scene.splat.static_every_frame && background.count > 0)
       write_gaussian_ply((out / "ply" / "static.ply").string(), background);
   }
@@ -119,6 +119,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     if (frame % scene.output.every != 0 && frame != frames) return;
     if (scene.output.ply) {
       GaussianCloud moving = world.gaussians();
+      to_capture_frame(moving, assets.splat_transform);  // frames overlay the capture (identity: untouched)
       if (background_every_frame) {
         GaussianCloud all = background;
         all.append(moving);

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "couplers/registry.hpp"
+#include "kernels/diagnostics/bounding_box.hpp"
 #include "solvers/rigid/rigid_keys.hpp"
 
 namespace splatsim {
@@ -35,16 +36,26 @@ SdfImpulseCoupler::SdfImpulseCoupler(const SdfImpulseSettings& s, double default
   params_.linear_quantum = bodies.linear_quantum;
   params_.angular_quantum = bodies.angular_quantum;
   ++bodies.readers;
+  ++grid.readers;
 }
 
 void SdfImpulseCoupler::couple(const StepContext& ctx) {
   ++substeps_;
   const mpm::GridGeom<Real>& g = grid_.geom;
+  // Broad phase: nodes with mass lie within the particles' box grown by 2 dx; a shape reaches
+  // band + one cell (its surface crosses at most cfl cells per substep, stable_dt) beyond its box.
+  std::vector<const BodyShape*> near;
+  for (const BodyShape& s : bodies_.shapes) {
+    if (boxes_overlap(s.lo, s.hi, params_.band + g.dx, grid_.lo, grid_.hi, Real(2) * g.dx)) near.push_back(&s);
+    else ++launches_skipped_;
+  }
+  if (near.empty()) return;
   before_ = linear_totals(bodies_);
   long long touched = 0;
   const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
   // Shapes in the body face's fixed order: a node in the bands of two shapes meets them in turn.
-  for (const BodyShape& s : bodies_.shapes) {
+  for (const BodyShape* sp : near) {
+    const BodyShape& s = *sp;
     coupling::NodeBox box;
     bool empty = false;
     for (int a = 0; a < 3; ++a) {
@@ -54,8 +65,12 @@ void SdfImpulseCoupler::couple(const StepContext& ctx) {
       box.hi[a] = int(std::min(double(g.n[a] - 1), std::floor(hi)));
       empty = empty || !(box.lo[a] <= box.hi[a]);
     }
-    if (empty) continue;
+    if (empty) {
+      ++launches_skipped_;
+      continue;
+    }
     const double mu = params_.friction >= 0 ? double(params_.friction) : s.friction >= 0 ? s.friction : default_friction_;
+    ++launches_;
     touched += coupling::sdf_impulse_nodes(ctx.exec, grid_.nodes, g, box, s.sdf, links, s.link, Real(mu), params_,
                                            bodies_.impulse);
   }
@@ -98,7 +113,9 @@ nlohmann::json SdfImpulseCoupler::counters() const {
           {"node_updates", nodes_touched_},
           {"impulse_to_bodies_Ns", {total_impulse_[0], total_impulse_[1], total_impulse_[2]}},
           {"impulse_magnitude_sum_Ns", impulse_magnitude_},
-          {"softness_m", double(params_.softness)}};
+          {"softness_m", double(params_.softness)},
+          {"launches", launches_},
+          {"launches_skipped", launches_skipped_}};
 }
 
 void register_sdf_impulse_coupler(CouplerRegistry& registry) {

@@ -30,6 +30,8 @@ class SdfImpulseCoupler final : public Coupler {
   // Linear impulse given to the bodies since the start (sum of -dP over nodes), N s.
   const double* total_impulse() const { return total_impulse_; }
   long long nodes_touched() const { return nodes_touched_; }
+  long long launches() const { return launches_; }
+  long long launches_skipped() const { return launches_skipped_; }
 
  private:
   GridFace& grid_;
@@ -37,6 +39,7 @@ class SdfImpulseCoupler final : public Coupler {
   coupling::SdfImpulseParams<Real> params_;
   double default_friction_;
   long long substeps_ = 0, nodes_touched_ = 0, substeps_in_contact_ = 0;
+  long long launches_ = 0, launches_skipped_ = 0;  // shape kernels run / skipped by the broad phase
   double total_impulse_[3] = {0, 0, 0};  // N s, given to the bodies
   double impulse_magnitude_ = 0;        // sum over substeps of |impulse|, N s
   std::vector<long long> before_;        // accumulator snapshot

@@ -54,6 +54,15 @@ std::vector<MpmCollider> make_mpm_colliders(const Scene& scene, const Assets& as
     m.friction = Real(c.friction);
     out.push_back(m);
   }
+  if (assets.background) {  // [splat.collider]: the captured background
+    const BackgroundColliderSpec& c = scene.splat.collider;
+    MpmCollider m;
+    m.name = "splat background";
+    m.sdf = geometry::make_sdf_sampler<Real, Device>(to_sdf_grid<Device>(*assets.background));
+    m.wall = c.boundary == WallKind::Sticky ? mpm::kWallSticky : (c.boundary == WallKind::Slip ? mpm::kWallSlip : mpm::kWallFriction);
+    m.friction = Real(c.friction);
+    out.push_back(m);
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 #include <set>
 #include <sstream>
 
+#include "kernels/diagnostics/bounding_box.hpp"
 #include "kernels/mpm/diagnostics.hpp"
 #include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/grid_update.hpp"
@@ -57,6 +58,7 @@ std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>&
   if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
   effects.push_back(std::string("walls:") + wall_name(scene.domain.boundary));
   if (!scene.colliders.empty()) effects.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
+  if (scene.splat.collider.enabled) effects.push_back("background_collider");
   return effects;
 }
 
@@ -241,6 +243,10 @@ void MpmSolver::predict(const StepContext& ctx) {
   maybe_resort(ctx);  // every sort_every substeps (mpm_resort.cpp)
   const Real dt = Real(ctx.dt);
   const ExecSpace& exec = ctx.exec;
+  if (face_.readers > 0) {
+    Real speed = 0;
+    particle_bounds(exec, particles_.size(), particles_.x, particles_.v, face_.lo, face_.hi, speed);
+  }
   auto t = std::chrono::steady_clock::now();
   // contribute() adds into the grid, so it starts from zero (with atomic scatter, reset() zeroes
   // the grid itself and the copy is one cheap pass).

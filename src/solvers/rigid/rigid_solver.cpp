@@ -58,6 +58,14 @@ std::vector<rigid::StaticSdf> collider_statics(const Scene& scene, const Assets&
     st.name = c.name;
     out.push_back(std::move(st));
   }
+  if (assets.background) {  // [splat.collider]: the captured background
+    const BackgroundColliderSpec& c = scene.splat.collider;
+    rigid::StaticSdf st;
+    st.sdf = geometry::make_sdf_sampler<double, rigid::HostDevice>(to_sdf_grid<rigid::HostDevice>(*assets.background));
+    st.friction = c.boundary == WallKind::Friction ? c.friction : c.boundary == WallKind::Slip ? 0.0 : -1.0;
+    st.name = "splat background";
+    out.push_back(std::move(st));
+  }
   return out;
 }
 
@@ -360,6 +368,8 @@ std::vector<std::string> rigid_effects(const Scene& scene, const std::vector<int
     }
   if (control) e.push_back("pd_control");
   if (rigid_settings(scene).ground) e.push_back("ground_plane");
+  if (!scene.colliders.empty()) e.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
+  if (scene.splat.collider.enabled) e.push_back("background_collider");
   return e;
 }
 

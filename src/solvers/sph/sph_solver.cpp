@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "kernels/diagnostics/bounding_box.hpp"
 #include "kernels/sph/density.hpp"
 #include "kernels/sph/dfsph.hpp"
 #include "kernels/sph/diagnostics.hpp"
@@ -108,6 +109,7 @@ std::vector<std::string> sph_effects(const Scene& scene, const std::vector<int>&
   const Vec3d& g = scene.sim.gravity;
   if (g[0] != 0 || g[1] != 0 || g[2] != 0) e.push_back("gravity");
   if (!scene.colliders.empty()) e.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
+  if (scene.splat.collider.enabled) e.push_back("background_collider");
   return e;
 }
 
@@ -240,6 +242,8 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
   face_.x = p_.x;
   face_.v = p_.v;
   face_.mass = p_.mass;
+  face_.inv_mass = Kokkos::View<Real*, Device>("splatsim::sph::inv_mass", static_cast<size_t>(n));
+  face_.max_radius = Real(r);
   face_.radius = Kokkos::View<Real*, Device>("splatsim::sph::radius", static_cast<size_t>(n));
   Kokkos::deep_copy(face_.radius, Real(r));
 }
@@ -295,6 +299,13 @@ void SphSolver::predict(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   if (p_.size() == 0) return;
   sort_and_search(exec);
+  if (face_.readers > 0) {  // after the sort, which permutes the masses too
+    particle_bounds(exec, p_.size(), p_.x, p_.v, face_.lo, face_.hi, face_.max_speed);
+    auto m = p_.mass;
+    auto w = face_.inv_mass;
+    Kokkos::parallel_for("splatsim::sph::inv_mass", Kokkos::RangePolicy<ExecSpace>(exec, 0, p_.size()),
+                         KOKKOS_LAMBDA(const int i) { w(i) = Real(1) / m(i); });
+  }
   max_density_ratio_ = sph::density_and_factor(exec, p_, kernel_, dfsph_);
   if (dfsph_) {
     divergence_solve(ctx);

@@ -5,6 +5,7 @@
 #include <set>
 #include <sstream>
 
+#include "kernels/diagnostics/bounding_box.hpp"
 #include "kernels/mpm/state.hpp"  // mpm::kWall* of the colliders
 #include "kernels/xpbd/collision.hpp"
 #include "kernels/xpbd/diagnostics.hpp"
@@ -118,6 +119,22 @@ void XpbdSolver::setup(XpbdModel model) {
   Kokkos::deep_copy(particles_.v, hv);
   Kokkos::deep_copy(particles_.w, hw);
   Kokkos::deep_copy(particles_.radius, hr);
+  face_.x = particles_.x;
+  face_.v = particles_.v;
+  face_.inv_mass = particles_.w;
+  face_.radius = particles_.radius;
+  face_.mass = decltype(face_.mass)("splatsim::xpbd::mass", n);
+  {
+    auto hm = Kokkos::create_mirror_view(face_.mass);
+    Real rmax = 0;
+    for (int i = 0; i < n; ++i) {
+      hm(i) = hw(i) > Real(0) ? Real(1) / hw(i) : Real(0);
+      rmax = std::max(rmax, hr(i));
+    }
+    Kokkos::deep_copy(face_.mass, hm);
+    face_.max_radius = rmax;
+  }
+  for (const XpbdObject& o : model_.objects) face_.objects.push_back({o.name, o.begin, o.end});
   for_each_constraint_type(XpbdConstraints{}, [&](auto c) {
     using C = decltype(c);
     constexpr int k = constraint_index<C>(XpbdConstraints{});
@@ -290,6 +307,11 @@ std::vector<double> XpbdSolver::fluid_density() const {
       for (int i = o.begin; i < o.end; ++i)
         out[size_t(i)] = double(rho(i)) / double(pbf_.rho0) * o.rest_density;  // number density -> kg/m^3
   return out;
+}
+
+void XpbdSolver::predict(const StepContext& ctx) {
+  if (face_.readers > 0)
+    particle_bounds(ctx.exec, particles_.size(), particles_.x, particles_.v, face_.lo, face_.hi, face_.max_speed);
 }
 
 void XpbdSolver::project(const StepContext& ctx) {
@@ -526,6 +548,7 @@ std::vector<std::string> xpbd_effects(const Scene& scene, const std::vector<int>
   const Vec3d& g = scene.sim.gravity;
   if (g[0] != 0 || g[1] != 0 || g[2] != 0) effects.push_back("gravity");
   if (!scene.colliders.empty()) effects.push_back("sdf_colliders:" + std::to_string(scene.colliders.size()));
+  if (scene.splat.collider.enabled) effects.push_back("background_collider");
   return effects;
 }
 

@@ -13,6 +13,7 @@
 #include "kernels/xpbd/state.hpp"
 #include "scene/scene.hpp"
 #include "solvers/mpm/mpm_colliders.hpp"
+#include "solvers/faces.hpp"
 #include "solvers/solver.hpp"
 #include "solvers/xpbd/constraints.hpp"
 #include "solvers/xpbd/xpbd_keys.hpp"
@@ -42,11 +43,13 @@ class XpbdSolver final : public Solver {
   std::size_t particle_count() const override { return static_cast<std::size_t>(particles_.size()); }
   std::size_t device_bytes() const override;
   double stable_dt(double cfl) const override;
+  void predict(const StepContext& ctx) override;  // the particle face's broad-phase box
   void project(const StepContext& ctx) override;  // all XPBD substeps of the World substep
   void check(const StepContext& ctx) const override;
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;
+  ParticleFace* particle_face() override { return &face_; }
 
   const Particles& particles() const { return particles_; }
   const XpbdModel& model() const { return model_; }  // as set up (host; positions of the start)
@@ -95,6 +98,7 @@ class XpbdSolver final : public Solver {
   void pbf_neighbours(const ExecSpace& exec);
   void pbf_step(const ExecSpace& exec);
   void pbf_viscosity(const ExecSpace& exec);
+  ParticleFace face_;  // x, v, w and radius are the particles' own Views; mass = 1 / w (0 when pinned)
   Real max_v2_ = 0;
   Real min_radius_ = 0;
   double last_h_ = 0;  // s, the last XPBD substep
