@@ -147,7 +147,7 @@ Assets load_assets(const Scene& scene) {
     a.object_gaussians[i] = std::move(mine);
   }
   if (scene.splat.collider.enabled)
-    a.background = std::make_shared<const BackgroundSdf>(background_sdf(scene, cloud, a.moving, a.skipped));
+    a.background = std::make_shared<const BackgroundSdf>(background_sdf(scene, cloud, a.moving, a.skipped, a.object_gaussians));
   return a;
 }
 

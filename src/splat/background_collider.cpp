@@ -11,7 +11,8 @@
 namespace splatsim {
 
 BackgroundSdf background_sdf(const Scene& scene, const GaussianCloud& cloud, const std::vector<std::uint8_t>& taken,
-                             const std::vector<std::uint8_t>& skipped) {
+                             const std::vector<std::uint8_t>& skipped,
+                             const std::vector<std::vector<std::uint32_t>>& object_gaussians) {
   const BackgroundColliderSpec& c = scene.splat.collider;
   const std::string key = "splat.collider";
   Vec3d centre, size;
@@ -52,6 +53,42 @@ BackgroundSdf background_sdf(const Scene& scene, const GaussianCloud& cloud, con
     b.solid_hi[a] = -1e300;
   }
   const auto& n = b.n;
+  // The objects cut out of the capture are not part of it: their own occupancy (as their fill
+  // sees it, cavities included) is removed, so a piece cut from a table does not start inside it.
+  std::size_t carved = 0;
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    if (!scene.objects[i].from_splat || object_gaussians[i].empty()) continue;
+    FillOptions oo;
+    oo.cell_size = b.dx;
+    oo.threshold = scene.objects[i].fill.threshold;
+    oo.sample = false;
+    oo.keep_inside = true;
+    FillResult of;
+    try {
+      of = fill_gaussians(cloud, object_gaussians[i], oo);
+    } catch (const InputError&) {
+      continue;  // an object too large for the grid limit carves nothing (its own fill reports it)
+    }
+    for (int oi = 0; oi < of.grid_dims[0]; ++oi)
+      for (int oj = 0; oj < of.grid_dims[1]; ++oj)
+        for (int ok = 0; ok < of.grid_dims[2]; ++ok) {
+          if (!of.inside[(std::size_t(oi) * of.grid_dims[1] + oj) * of.grid_dims[2] + ok]) continue;
+          const int o3[3] = {oi, oj, ok};
+          int c3[3];
+          bool in = true;
+          for (int a = 0; a < 3 && in; ++a) {
+            c3[a] = int(std::floor((of.grid_origin[a] + (o3[a] + 0.5) * b.dx - f.grid_origin[a]) / b.dx));
+            in = c3[a] >= 0 && c3[a] < n[a];
+          }
+          if (!in) continue;
+          std::uint8_t& cell = f.inside[(std::size_t(c3[0]) * n[1] + c3[1]) * n[2] + c3[2]];
+          carved += cell;
+          cell = 0;
+        }
+  }
+  b.solid_cells -= carved;
+  if (b.solid_cells == 0)
+    throw SceneError(c.loc, key, "every solid cell of the background in the region belongs to an object: nothing to collide with");
   for (int i = 0; i < n[0]; ++i)
     for (int j = 0; j < n[1]; ++j)
       for (int k = 0; k < n[2]; ++k)

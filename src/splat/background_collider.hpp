@@ -4,7 +4,8 @@
 // splat/fill.hpp, without the cavity rule: a background is open) and its signed distance field
 // (geometry/occupancy_sdf.hpp) at the cell centres, moved out by the thickness. Every solver
 // takes it as a static collider (MPM, SPH and XPBD through make_mpm_colliders, rigid bodies as a
-// static SDF), like a [[collider]].
+// static SDF), like a [[collider]]. The cells the objects cut out of the capture occupy at the
+// start are not solid: a piece cut from a table starts on it, not inside it.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -28,8 +29,10 @@ struct BackgroundSdf {
 
 // `taken[g]` / `skipped[g]`: Gaussian g belongs to an object / is unusable. Throws SceneError
 // (at splat.collider) when the region holds no background Gaussian or no cell is solid.
+// `object_gaussians[i]`: what object i took; the cells its fill occupies are not solid.
 BackgroundSdf background_sdf(const Scene& scene, const GaussianCloud& cloud, const std::vector<std::uint8_t>& taken,
-                             const std::vector<std::uint8_t>& skipped);
+                             const std::vector<std::uint8_t>& skipped,
+                             const std::vector<std::vector<std::uint32_t>>& object_gaussians);
 
 // The field as an SdfGrid in memory space Device (kernels/geometry/sdf.hpp), for a sampler.
 template <class Device>
