@@ -1,7 +1,8 @@
 #pragma once
 // The two solves of DFSPH (Bender & Koschier 2015, 2017) as Jacobi sweeps over the neighbour
 // lists, in the pressure variable pi = p / rho^2 (see density.hpp for alpha):
-//   density rate      e_i = sum_j m_j (v_i - v_j) . grad W_ij + rho0_i v_i . grad Psi_i
+//   density rate      e_i = sum_j m_j (v_i - v_j) . grad W_ij + rho0_i (v_i - v_b) . grad Psi_i
+//                     (v_b = 0 for walls and colliders, a moving body's velocity for its part)
 //   divergence solve  pi_i = max(e_i, 0) alpha_i / dt          (drives D rho / D t to 0)
 //   density solve     pi_i = max(rho_i + dt e_i - rho0_i, 0) alpha_i / dt^2  (drives rho* to rho0)
 //   velocity change   v_i -= dt [sum_j m_j (pi_i + pi_j) grad W_ij + 2 rho0_i pi_i grad Psi_i]
@@ -28,6 +29,8 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
   const auto rho0 = p.rho0;
   const auto gpsi = p.gpsi;
   const auto psi = p.psi;
+  const auto vpsi = p.vpsi;
+  const bool moving = vpsi.extent(0) > 0;
   const auto err = p.err;
   const auto nbr = p.nbr;
   const auto count = p.nbr_count;
@@ -41,6 +44,7 @@ double density_error(const Exec& exec, const Particles<T, Device>& p, const Smoo
         const T vi[3] = {v(i, 0), v(i, 1), v(i, 2)};
         const T r0 = rho0(i);
         T e = r0 * (vi[0] * gpsi(i, 0) + vi[1] * gpsi(i, 1) + vi[2] * gpsi(i, 2));
+        if (moving) e -= r0 * vpsi(i);  // relative to moving boundaries (moving_boundary.hpp)
         const int c = count(i);
         for (int k = 0; k < c; ++k) {
           const int j = nbr(i, k);

@@ -27,6 +27,7 @@ struct Particles {
   Kokkos::View<T*, Device> err;      // scratch: density error or density rate per particle
   Kokkos::View<T*, Device> psi;      // boundary volume fraction Psi (dimensionless)
   Kokkos::View<T* [3], Device> gpsi; // its gradient, 1/m
+  Kokkos::View<T*, Device> vpsi;     // moving boundaries' sum_k v_b,k . grad Psi_k, 1/s (empty without any)
   Kokkos::View<int*, Device> nbr_count;   // fluid neighbours within h (self excluded)
   Kokkos::View<int**, Kokkos::LayoutRight, Device> nbr;  // their indices, nbr_count(i) of each row
   // Per neighbour of this substep: m_j grad W(x_i - x_j) / (x_i - x_j), kg/m^5 (filled with the

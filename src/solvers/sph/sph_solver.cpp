@@ -306,6 +306,7 @@ void SphSolver::predict(const StepContext& ctx) {
     Kokkos::parallel_for("splatsim::sph::inv_mass", Kokkos::RangePolicy<ExecSpace>(exec, 0, p_.size()),
                          KOKKOS_LAMBDA(const int i) { w(i) = Real(1) / m(i); });
   }
+  if (face_.moving_boundaries) add_moving_boundaries(exec);  // the box above is fresh: the coupler reads the face
   max_density_ratio_ = sph::density_and_factor(exec, p_, kernel_, dfsph_);
   if (dfsph_) {
     divergence_solve(ctx);
@@ -366,6 +367,7 @@ void SphSolver::density_solve(const StepContext& ctx) {
 
 void SphSolver::project(const StepContext& ctx) {
   if (dfsph_ && p_.size() > 0) density_solve(ctx);
+  if (face_.moving_boundaries && p_.size() > 0) moving_boundary_reactions(ctx);
 }
 
 void SphSolver::finish(const StepContext& ctx) {
@@ -513,6 +515,12 @@ EnergyBudget SphSolver::energy() const {
 
 std::vector<std::pair<std::string, double>> SphSolver::counters() const {
   std::vector<std::pair<std::string, double>> c = {{"substeps", double(counters_.substeps)}};
+  if (face_.moving_boundaries) {
+    c.push_back({"moving_boundary_launches", double(counters_.moving_launches)});
+    c.push_back({"moving_boundary_launches_skipped", double(counters_.moving_skipped)});
+    for (int a = 0; a < 3; ++a)
+      c.push_back({std::string("moving_boundary_pressure_impulse_") + "xyz"[a] + "_Ns", counters_.moving_impulse[a]});
+  }
   if (!dfsph_) return c;
   const double steps = counters_.substeps > 0 ? double(counters_.substeps) : 1.0;
   c.push_back({"divergence_iterations", double(counters_.divergence_iterations)});

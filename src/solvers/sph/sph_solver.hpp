@@ -2,9 +2,9 @@
 // SPH driver (SPEC 5.4): WCSPH or DFSPH on the device. Owns the particle Views, re-sorts the
 // particles into cell order every substep (kernels/spatial/cell_list.hpp), builds neighbour
 // lists, and calls the kernels of kernels/sph/ in the World's stages:
-//   predict  sort, neighbours, boundary (walls + colliders), density (+ DFSPH factor);
+//   predict  sort, neighbours, boundary (walls + colliders + moving bodies), density (+ DFSPH factor);
 //            DFSPH: divergence-free solve; non-pressure forces (WCSPH: with pressure) and kick
-//   project  DFSPH: constant-density solve (warm-started)
+//   project  DFSPH: constant-density solve (warm-started); moving boundaries' pressure reaction
 //   finish   XSPH, positions, collider sweep and wall clamp, the next CFL bound
 // Nothing is copied to the host inside a substep (the solves read back one error sum per sweep).
 #include <memory>
@@ -46,6 +46,10 @@ class SphSolver final : public Solver {
     double last_density_error = 0;     // mean relative density error at the end of the last solve
     double last_divergence_error = 0;  // mean relative density change per substep, last solve
     long long unconverged = 0;         // solves that stopped at max_iterations
+    // Moving boundaries (ParticleFace::moving_boundaries): shape kernels run and skipped by the
+    // broad phase, and the linear impulse their pressure gave the bodies, N s.
+    long long moving_launches = 0, moving_skipped = 0;
+    double moving_impulse[3] = {0, 0, 0};
   };
 
   SphSolver(const Scene& scene, const Assets& assets, std::vector<SphObjectInit> objects);
@@ -105,6 +109,17 @@ class SphSolver final : public Solver {
   Real max_density_ratio_ = 1;
   Counters counters_;
   void sort_and_search(const ExecSpace& exec);
+  // Moving boundaries (sph_moving_boundary.cpp): per body shape its equivalent-plane distance
+  // map (kernels/sph/volume_map.hpp, built the first time the shape comes near), and whether it
+  // is within reach of the particles this substep.
+  std::vector<geometry::SdfSampler<Real, Device>> maps_;
+  Kokkos::View<Real* [4], Device> map_samples_;  // support offsets and weights
+  Kokkos::View<Real*, Device> map_fplane_;       // F_plane over [-h, h]
+  Real map_spacing_ = 0;
+  std::vector<char> moving_near_;
+  void add_moving_boundaries(const ExecSpace& exec);
+  void moving_boundary_reactions(const StepContext& ctx);
+  void build_volume_map(const ExecSpace& exec, size_t shape);
   void divergence_solve(const StepContext& ctx);
   void density_solve(const StepContext& ctx);
   std::vector<double> host_pi_rho2() const;
