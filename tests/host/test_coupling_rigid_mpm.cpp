@@ -458,3 +458,43 @@ material = { density = 2000 }
   EXPECT_LT(Jz, 2 * p0);
   std::filesystem::remove_all(out);
 }
+
+// Broad phase: a box far from the jelly never launches the coupler's kernel (every substep skips
+// it); thrown at the jelly, it launches once it is near and the two exchange momentum.
+TEST(CouplingRigidMpm, FarApartObjectsNeverLaunchTheCoupler) {
+  auto scene = [](const std::string& box_velocity) {
+    return R"(
+[simulation]
+duration = 0.3
+fps = 10
+max_dt = 1e-3
+gravity = [0, 0, 0]
+[domain]
+min = [0, 0, 0]
+max = [2, 1, 1]
+[mpm]
+cell_size = 0.05
+[rigid]
+ground = false
+[[object]]
+name = "box"
+solver = "rigid"
+shape = "box"
+center = [1.7, 0.5, 0.5]
+size = [0.12, 0.2, 0.12]
+velocity = )" + box_velocity + R"(
+material = { density = 800 }
+)" + jelly("jelly", "[0.3, 0.5, 0.5]", "[0.2, 0.2, 0.2]");
+  };
+  SceneRun still(scene("[0, 0, 0]"));
+  still.world->advance_to(0.1);
+  EXPECT_EQ(still.coupler().launches(), 0);
+  EXPECT_EQ(still.coupler().launches_skipped(), still.world->steps());  // one shape, skipped every substep
+  EXPECT_EQ(still.coupler().nodes_touched(), 0);
+  SceneRun thrown(scene("[-5, 0, 0]"));  // reaches the jelly after about 0.25 s
+  thrown.world->advance_to(0.3);
+  EXPECT_GT(thrown.coupler().launches(), 0);
+  EXPECT_GT(thrown.coupler().launches_skipped(), thrown.coupler().launches());
+  EXPECT_GT(thrown.coupler().nodes_touched(), 0);
+  EXPECT_GT(thrown.coupler().total_impulse()[0], 0.0);  // the jelly pushes the box back (+x)
+}
