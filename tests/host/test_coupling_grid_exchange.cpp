@@ -1,13 +1,15 @@
 // MPM <-> SPH and MPM <-> XPBD two-way coupling by grid-mediated momentum exchange (SPEC
 // section 6, item 3; issue 13): linear momentum kept to round-off through head-on collisions
-// (wall-free, zero gravity), a jelly floating on SPH water at the density ratio's draft, a cloth
-// landing on a sand pile without sinking into it, and the broad phase.
+// (wall-free, zero gravity), a jelly floating on SPH water near the density ratio's draft, a
+// cloth landing on a sand pile without sinking into it, and the broad phase.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <utility>
 
 #include "couplers/grid_exchange/grid_exchange_coupler.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
@@ -168,4 +170,159 @@ density = 1000
   EXPECT_GT(r.coupler().node_exchanges(), 0);
   const Moments j = mpm_moments(r.mpm());
   EXPECT_LT(j.P[0], 0.9 * j.m * 1.5) << "the jelly was slowed";
+}
+
+// Far-field water level: over the lattice columns (2r wide) outside the jelly's column, the mean
+// of each column's top particle, plus r (the lattice starts r below the surface).
+double far_level(const ParticleFace& f, double r, double cx, double cy, double half) {
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f.x);
+  std::map<std::pair<int, int>, double> top;
+  for (size_t p = 0; p < hx.extent(0); ++p) {
+    if (std::abs(hx(p, 0) - cx) < half && std::abs(hx(p, 1) - cy) < half) continue;
+    const std::pair<int, int> c{int(std::floor(hx(p, 0) / (2 * r))), int(std::floor(hx(p, 1) / (2 * r)))};
+    auto it = top.find(c);
+    if (it == top.end()) top[c] = hx(p, 2);
+    else it->second = std::max(it->second, double(hx(p, 2)));
+  }
+  double sum = 0;
+  for (const auto& c : top) sum += c.second;
+  return sum / double(top.size()) + r;
+}
+
+double min_z(const MpmSolver& s) {
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.particles().x);
+  double z = 1e30;
+  for (size_t p = 0; p < hx.extent(0); ++p) z = std::min(z, double(hx(p, 2)));
+  return z;
+}
+
+// A jelly slab (500 kg/m^3, 0.2 x 0.2 x 0.1 m: wide enough to float upright; a cube of half the
+// water's density tips over) set on SPH water (1000 kg/m^3) with slip contact floats steadily,
+// with no water getting into it, at a draft near the density ratio's. Measured over the last 0.6 s:
+// the far-field level rise gives the displaced volume, which over the slab's footprint is 21 %
+// short of H rho_j / rho_w at this resolution (10 cells across): the contact acts over about a cell
+// around the slab, so its bottom edges also rest on the water beside it (a wider effective
+// footprint). Without slip the water beside the slab sticks to it and carries more (60 % short).
+TEST(CouplingGridExchange, JellyFloatsOnSphWaterNearTheDensityRatiosDraft) {
+  const double H = 0.1, W = 0.2, rho_j = 500, rho_w = 1000, r_sph = 0.01, L = 0.32, depth = 0.16, dx = 0.02;
+  SceneRun r(R"(
+[simulation]
+duration = 2.0
+fps = 10
+max_dt = 1e-3
+[domain]
+min = [0, 0, 0]
+max = [0.32, 0.32, 0.32]
+[mpm]
+cell_size = 0.02
+[sph]
+particle_radius = 0.01
+[coupling.grid_exchange]
+slip = true
+[[object]]
+name = "water"
+solver = "sph"
+shape = "box"
+center = [0.16, 0.16, 0.08]
+size = [0.32, 0.32, 0.16]
+[object.material]
+density = 1000
+viscosity = 0.05
+)" + jelly("[0.16, 0.16, 0.215]", "[0.2, 0.2, 0.1]", "", rho_j, 2e4));
+  const double offset = min_z(r.mpm()) - (0.215 - 0.5 * H);  // lowest particle above the slab's face
+  const double draft = H * rho_j / rho_w;
+  double sum_rise = 0, sum_gap = 0, bottom_lo = 1, bottom_hi = 0;
+  int samples = 0, most_inside = 0;
+  for (int f = 1; f <= 20; ++f) {
+    r.world->advance_to(0.1 * f);
+    const double bottom = min_z(r.mpm()) - offset;
+    const double level = far_level(r.other("sph"), r_sph, 0.16, 0.16, 0.5 * W + 0.02);
+    if (f <= 14) continue;
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.other("sph").x);
+    int inside = 0;  // water above the slab's bottom within its footprint
+    for (size_t p = 0; p < hx.extent(0); ++p)
+      if (std::abs(hx(p, 0) - 0.16) < 0.5 * W && std::abs(hx(p, 1) - 0.16) < 0.5 * W && hx(p, 2) > bottom) ++inside;
+    most_inside = std::max(most_inside, inside);
+    bottom_lo = std::min(bottom_lo, bottom);
+    bottom_hi = std::max(bottom_hi, bottom);
+    sum_rise += level - depth;
+    sum_gap += bottom - (level - draft);
+    ++samples;
+  }
+  const double displaced = sum_rise / samples * L * L / (W * W), gap = sum_gap / samples;
+  std::printf("displaced volume / footprint %.4f m, density ratio's draft %.4f m (%.1f %%); slab bottom %.4f m "
+              "(%.2f cells) above level - draft, moved %.4f m in the last 0.6 s, %d water particles inside\n",
+              displaced, draft, 100 * (displaced - draft) / draft, gap, gap / dx, bottom_hi - bottom_lo, most_inside);
+  EXPECT_NEAR(displaced, draft, 0.3 * draft);
+  EXPECT_LT(std::abs(gap), 1.5 * dx);
+  EXPECT_LT(bottom_hi - bottom_lo, 0.25 * dx) << "floats steadily";
+  EXPECT_LE(most_inside, 2) << "no water gets into the jelly";
+}
+
+// A cloth (XPBD) dropped onto a sand pile (MPM) lying on the floor comes to rest on it: no cloth
+// particle ends up deeper than one MPM cell below the sand's surface beneath it (the highest sand
+// particle within half a cell in x and y), and the cloth stays well above the floor.
+TEST(CouplingGridExchange, ClothLandsOnSandPileWithoutSinkingIn) {
+  const double dx = 0.02;
+  SceneRun r(R"(
+[simulation]
+duration = 0.5
+fps = 10
+max_dt = 1e-3
+[domain]
+min = [0, 0, 0]
+max = [0.4, 0.4, 0.3]
+boundary = "friction"
+friction = 0.5
+[mpm]
+cell_size = 0.02
+[[object]]
+name = "sand"
+solver = "mpm"
+shape = "box"
+center = [0.2, 0.2, 0.04]
+size = [0.2, 0.2, 0.08]
+[object.material]
+model = "sand"
+density = 1600
+youngs_modulus = 3.5e5
+poisson_ratio = 0.3
+friction_angle = 30
+[[object]]
+name = "cloth"
+solver = "xpbd"
+kind = "cloth"
+shape = "grid"
+center = [0.2, 0.2, 0.13]
+size = [0.16, 0.16, 0]
+resolution = [17, 17, 1]
+density = 0.5
+thickness = 0.005
+)");
+  ASSERT_EQ(r.world->couplers().size(), 1u);
+  r.world->advance_to(0.5);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.mpm().particles().x);
+  auto hc = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.other("xpbd").x);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.other("xpbd").v);
+  double worst = -1e30, lowest = 1e30, vmax = 0;
+  int over_sand = 0;
+  for (size_t c = 0; c < hc.extent(0); ++c) {
+    double surface = -1e30;
+    for (size_t p = 0; p < hs.extent(0); ++p)
+      if (std::abs(hs(p, 0) - hc(c, 0)) < 0.5 * dx && std::abs(hs(p, 1) - hc(c, 1)) < 0.5 * dx)
+        surface = std::max(surface, double(hs(p, 2)));
+    lowest = std::min(lowest, double(hc(c, 2)));
+    vmax = std::max(vmax, std::sqrt(hv(c, 0) * hv(c, 0) + hv(c, 1) * hv(c, 1) + hv(c, 2) * hv(c, 2)));
+    if (surface < -1e29) continue;
+    ++over_sand;
+    worst = std::max(worst, surface - double(hc(c, 2)));
+  }
+  std::printf("cloth particles over sand %d of %zu; deepest below the sand surface %.4f m (%.2f cells); lowest cloth "
+              "particle at z = %.4f m; fastest %.3f m/s; %lld node exchanges\n",
+              over_sand, hc.extent(0), worst, worst / dx, lowest, vmax, r.coupler().node_exchanges());
+  EXPECT_GT(over_sand, 200);
+  EXPECT_LT(worst, dx) << "no interpenetration beyond one cell";
+  EXPECT_GT(lowest, 0.03) << "the cloth rests on the sand, not on the floor";
+  EXPECT_LT(lowest, 0.11) << "it fell from 0.13 m onto the sand (top near 0.08 m)";
+  EXPECT_LT(vmax, 0.2) << "and has come to rest";
 }

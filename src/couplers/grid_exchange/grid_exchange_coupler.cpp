@@ -13,11 +13,13 @@ namespace {
 constexpr double kMomentumQuantum = 9.094947017729282e-13;  // 2^-40 N s, the counters' fixed point
 // Reach of a node's or a particle's quadratic B-spline support, in cells (1.5, rounded up to be safe).
 constexpr double kSupportCells = 2.0;
+// MPM occupancy (node mass over a full node's) kept outside: half a cell beyond the material's surface.
+constexpr double kSurfaceOccupancy = 0.2;
 }  // namespace
 
 GridExchangeCoupler::GridExchangeCoupler(const GridExchangeSettings& s, GridFace& grid, ParticleFace& particles,
                                          std::string pair)
-    : grid_(grid), particles_(particles), pair_(std::move(pair)), strength_(Real(s.strength)) {
+    : grid_(grid), particles_(particles), pair_(std::move(pair)), strength_(Real(s.strength)), pic_(s.pic ? 1 : 0), slip_(s.slip ? 1 : 0), separation_(Real(s.separation)) {
   ++grid.readers;
   ++particles.readers;
 }
@@ -49,22 +51,33 @@ void GridExchangeCoupler::couple(const StepContext& ctx) {
   if (static_cast<int>(base_.extent(0)) != n) {
     base_ = decltype(base_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::base"), n);
     w_ = decltype(w_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::w"), n);
+    dw_ = decltype(dw_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::dw"), n);
+    J_ = decltype(J_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::J"), n);
     sel_ = decltype(sel_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::sel"), n);
     key_ = decltype(key_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::key"), n);
   }
   if (static_cast<int>(u_.extent(0)) < box.count()) {
     u_ = decltype(u_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::u"), box.count());
     dp_ = decltype(dp_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::dp"), box.count());
+    nrm_ = decltype(nrm_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::grid_exchange::nrm"), box.count());
   }
   const spatial::CellGrid<Real> cg = coupling::exchange_cell_grid(g, box);
-  const int selected = coupling::exchange_stencils(exec, n, particles_.x, g, box, cg, base_, w_, sel_, key_);
+  const int selected = coupling::exchange_stencils(exec, n, particles_.x, g, box, cg, base_, w_, dw_, sel_, key_);
   if (selected == 0) return;
   spatial::build_cell_list(exec, key_, 0, selected, cg, cells_);
   const long active = coupling::exchange_nodes(exec, grid_.nodes, g, box, cg, cells_, sel_, base_, w_, particles_.v,
-                                               particles_.mass, particles_.inv_mass, strength_, u_, dp_);
+                                               particles_.mass, particles_.inv_mass, strength_, slip_, u_, nrm_, dp_);
   if (active == 0) return;
   node_exchanges_ += active;
-  coupling::exchange_particles(exec, n, box, base_, w_, particles_.inv_mass, u_, particles_.v);
+  coupling::exchange_particles(exec, n, box, base_, w_, particles_.inv_mass, u_, nrm_, strength_, pic_, particles_.v);
+  if (separation_ > Real(0)) {
+    const Real m_ref = coupling::heaviest_node(exec, grid_.nodes);
+    const long pushed = coupling::separation_particles(exec, n, grid_.nodes, g, box, base_, w_, dw_, particles_.mass,
+                                                       particles_.inv_mass, m_ref, Real(kSurfaceOccupancy),
+                                                       separation_, Real(1 / ctx.dt), particles_.v, J_);
+    pushes_ += pushed;
+    if (pushed > 0) coupling::separation_nodes(exec, grid_.nodes, g, box, cg, cells_, sel_, base_, w_, J_, dp_);
+  }
   double dP[3];
   coupling::exchange_momentum(exec, box.count(), dp_, kMomentumQuantum, dP);
   for (int a = 0; a < 3; ++a) to_mpm_[a] += dP[a];
@@ -85,9 +98,13 @@ nlohmann::json GridExchangeCoupler::counters() const {
           {"launches", launches_},
           {"skipped_broad_phase", skipped_},
           {"node_exchanges", node_exchanges_},
+          {"separation_pushes", pushes_},
           {"momentum_to_mpm_Ns", {to_mpm_[0], to_mpm_[1], to_mpm_[2]}},
           {"momentum_exchanged_sum_Ns", exchanged_},
-          {"strength", double(strength_)}};
+          {"strength", double(strength_)},
+          {"separation", double(separation_)},
+          {"transfer", pic_ ? "pic" : "flip"},
+          {"slip", slip_ != 0}};
 }
 
 namespace {

@@ -17,6 +17,9 @@ namespace splatsim {
 
 struct GridExchangeSettings {
   double strength = 1;  // fraction of the way to the common velocity per substep, in [0, 1]
+  double separation = 0.5;  // beta: fraction of an overlap with MPM material removed per substep, in [0, 1]
+  bool slip = false;        // exchange only the velocity along the MPM material's normal (tangential slip)
+  bool pic = true;      // particles move towards the common velocity ("pic"), or split the node's change by mass ("flip")
 };
 
 class GridExchangeCoupler final : public Coupler {
@@ -37,14 +40,19 @@ class GridExchangeCoupler final : public Coupler {
   ParticleFace& particles_;
   std::string pair_;
   Real strength_;
+  int pic_, slip_;
+  Real separation_;
+  long long pushes_ = 0;
   long long substeps_ = 0, launches_ = 0, skipped_ = 0, node_exchanges_ = 0;
   double to_mpm_[3] = {0, 0, 0};
   double exchanged_ = 0;  // sum over substeps of |momentum to the MPM nodes|, N s
   Kokkos::View<int* [3], Device> base_;
-  Kokkos::View<Real* [3][3], Device> w_;
+  Kokkos::View<Real* [3][3], Device> w_, dw_;
+  Kokkos::View<Real* [4], Device> J_;
   Kokkos::View<int*, Device> sel_;
   Kokkos::View<Real* [3], Device> key_;
-  Kokkos::View<Real* [3], Device> u_, dp_;
+  Kokkos::View<Real* [7], Device> u_;
+  Kokkos::View<Real* [3], Device> dp_, nrm_;
   spatial::CellList<Device> cells_;
 };
 
