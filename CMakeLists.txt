@@ -32,6 +32,7 @@ option(SPLATSIM_WITH_SPH "Build the SPH fluid solver (src/solvers/sph)" ON)
 set(SPLATSIM_SOLVER_NAMES mpm rigid xpbd sph)
 set(SPLATSIM_COUPLER_SOLVERS_sdf_impulse mpm rigid)
 set(SPLATSIM_COUPLER_SOLVERS_sdf_impulse_sph sph rigid)
+set(SPLATSIM_COUPLER_SOLVERS_position_projection xpbd rigid)
 # grid_exchange joins mpm with sph and with xpbd: it registers the pairs whose solver is built.
 set(SPLATSIM_COUPLER_SOLVERS_grid_exchange mpm)
 file(GLOB _coupler_dirs LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/src/couplers/*)

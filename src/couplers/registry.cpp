@@ -22,6 +22,9 @@ const CouplerRegistry& CouplerRegistry::builtin() {
 #if SPLATSIM_WITH_SDF_IMPULSE_SPH  // after sdf_impulse: it registers [coupling.sdf_impulse] only if that did not
     register_sdf_impulse_sph_coupler(r);
 #endif
+#if SPLATSIM_WITH_POSITION_PROJECTION
+    register_position_projection_coupler(r);
+#endif
 #if SPLATSIM_WITH_GRID_EXCHANGE
     register_grid_exchange_coupler(r);
 #endif

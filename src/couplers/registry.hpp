@@ -42,6 +42,7 @@ class CouplerRegistry {
 // Defined next to each coupler; called once by CouplerRegistry::builtin().
 void register_sdf_impulse_coupler(CouplerRegistry& registry);
 void register_sdf_impulse_sph_coupler(CouplerRegistry& registry);  // sph <-> rigid
+void register_position_projection_coupler(CouplerRegistry& registry);  // xpbd <-> rigid
 void register_grid_exchange_coupler(CouplerRegistry& registry);  // mpm <-> sph and mpm <-> xpbd
 
 }  // namespace splatsim

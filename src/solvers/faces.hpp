@@ -3,6 +3,7 @@
 // A solver that has a kind of state returns its face from Solver::grid_face / particle_face /
 // body_face; the face's Views are the solver's own (no copies), valid between the stages of
 // the substep the coupler runs in.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,11 @@ struct ParticleFace {
   // collider in its density and pressure, moving with its link, and adds the reaction of that
   // boundary pressure to the face's impulse accumulator (kernels/sph/moving_boundary.hpp).
   BodyFace* moving_boundaries = nullptr;
+  // Inner substeps: a solver that runs substeps of its own inside `project` (XPBD) calls each of
+  // these in every one of them, after its constraint sweeps and collisions and before its
+  // velocity update (v = dx / h), with (execution space, substep length h in s, its index from 0
+  // within the World substep). Couplers that must act at that rate (attachments) add one.
+  std::vector<std::function<void(const ExecSpace&, double, int)>> inner;
 };
 
 using BodyLinkState = coupling::BodyLinkState<Real>;

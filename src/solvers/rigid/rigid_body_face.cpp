@@ -80,6 +80,7 @@ void RigidSolver::build_body_face() {
     face_.shapes.push_back(std::move(b));
     face_shape_.push_back(static_cast<int>(i));
   }
+  face_.link_names = model_.link_names;
   face_.links = decltype(face_.links)("splatsim::rigid::face_links", static_cast<std::size_t>(model_.nlinks()));
   face_.impulse = decltype(face_.impulse)("splatsim::rigid::face_impulse", static_cast<std::size_t>(model_.nlinks()));
   face_.linear_quantum = kImpulseQuantum;

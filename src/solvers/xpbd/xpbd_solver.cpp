@@ -335,6 +335,7 @@ void XpbdSolver::project(const StepContext& ctx) {
         xpbd::collide_sdf(exec, particles_, col.sdf, response, col.friction);
       }
     }
+    for (const auto& hook : face_.inner) hook(exec, double(h), s);  // couplers' attachments
     max_v2 = std::max(max_v2, xpbd::update_velocity(exec, particles_, h, Real(settings_.damping)));
     if (fluid_flag_.extent(0) > 0) pbf_viscosity(exec);
   }

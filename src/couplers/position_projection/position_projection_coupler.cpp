@@ -1,0 +1,248 @@
+#include "couplers/position_projection/position_projection_coupler.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "couplers/registry.hpp"
+#include "kernels/diagnostics/bounding_box.hpp"
+#include "solvers/rigid/rigid_keys.hpp"
+
+namespace splatsim {
+
+namespace {
+// Sum over links of the accumulator's linear part, in fixed-point units (exact).
+std::vector<long long> linear_totals(const BodyFace& f) {
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f.impulse);
+  std::vector<long long> t(3, 0);
+  for (std::size_t l = 0; l < h.extent(0); ++l)
+    for (int a = 0; a < 3; ++a) t[a] += h(l, a);
+  return t;
+}
+
+// Largest speed of a point of the shape's box: |v| + |w| R about the link origin (0 when fixed).
+double shape_speed(const BodyShape& s, const BodyLinkState& b) {
+  double r2 = 0, v2 = 0, w2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double far = std::max(std::abs(double(s.lo[a] - b.p[a])), std::abs(double(s.hi[a] - b.p[a])));
+    r2 += far * far;
+    v2 += double(b.v[a]) * double(b.v[a]);
+    w2 += double(b.w[a]) * double(b.w[a]);
+  }
+  return std::sqrt(v2) + std::sqrt(w2 * r2);
+}
+}  // namespace
+
+PositionProjectionCoupler::PositionProjectionCoupler(const PositionProjectionSettings& s, double default_friction,
+                                                     ParticleFace& particles, BodyFace& bodies)
+    : part_(particles), bodies_(bodies), settings_(s), default_friction_(default_friction) {
+  ++particles.readers;
+  ++bodies.readers;
+  const int n = static_cast<int>(part_.x.extent(0));
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), part_.radius);
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), part_.inv_mass);
+  min_radius_ = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i)
+    if (hw(i) > 0) min_radius_ = std::min(min_radius_, double(hr(i)));
+  resolve_attachments();
+}
+
+void PositionProjectionCoupler::resolve_attachments() {
+  if (settings_.attach.empty()) return;
+  const int n = static_cast<int>(part_.x.extent(0));
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), part_.x);
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), part_.inv_mass);
+  auto hl = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bodies_.links);
+  std::vector<int> owner(std::size_t(n), -1), link_of;  // per particle: the attachment that took it
+  std::vector<int> particles;
+  std::vector<Vec3d> local;
+  for (std::size_t k = 0; k < settings_.attach.size(); ++k) {
+    const ParticleAttachment& a = settings_.attach[k];
+    const ParticleRange* obj = nullptr;
+    for (const ParticleRange& r : part_.objects)
+      if (r.name == a.object) obj = &r;
+    if (!obj) throw SceneError(a.loc, "object", "no xpbd object named '" + a.object + "'");
+    int link = -1;
+    const std::string prefix = a.body + "/";
+    for (std::size_t l = 0; l < bodies_.link_names.size() && link < 0; ++l) {
+      const std::string& name = bodies_.link_names[l];
+      if (name.compare(0, prefix.size(), prefix) != 0) continue;
+      if (a.link.empty() || name.substr(prefix.size()) == a.link) link = static_cast<int>(l);
+    }
+    if (link < 0) {
+      std::string names;
+      for (const std::string& name : bodies_.link_names)
+        if (name.compare(0, prefix.size(), prefix) == 0) names += (names.empty() ? "" : ", ") + name.substr(prefix.size());
+      if (names.empty()) throw SceneError(a.loc, "body", "no rigid object named '" + a.body + "'");
+      throw SceneError(a.loc, "link", "rigid object '" + a.body + "' has no link '" + a.link + "' (links: " + names + ")");
+    }
+    std::vector<int> chosen;
+    if (a.box) {
+      for (int i = obj->begin; i < obj->end; ++i) {
+        bool in = hw(i) > 0;
+        for (int c = 0; c < 3; ++c) in = in && hx(i, c) >= a.min[c] && hx(i, c) <= a.max[c];
+        if (in) chosen.push_back(i);
+      }
+      if (chosen.empty())
+        throw SceneError(a.loc, "min", "no free particle of '" + a.object + "' lies in the box [min, max]");
+    } else {
+      double best = std::numeric_limits<double>::infinity();
+      int which = -1;
+      for (int i = obj->begin; i < obj->end; ++i) {
+        if (!(hw(i) > 0)) continue;
+        double d2 = 0;
+        for (int c = 0; c < 3; ++c) d2 += (hx(i, c) - a.point[c]) * (hx(i, c) - a.point[c]);
+        if (d2 < best) best = d2, which = i;
+      }
+      if (which < 0) throw SceneError(a.loc, "point", "object '" + a.object + "' has no free particle");
+      chosen.push_back(which);
+    }
+    const BodyLinkState& b = hl(link);
+    for (int i : chosen) {
+      if (owner[std::size_t(i)] >= 0) continue;  // the first attachment to take a particle keeps it
+      owner[std::size_t(i)] = static_cast<int>(k);
+      Vec3d d{double(hx(i, 0) - b.p[0]), double(hx(i, 1) - b.p[1]), double(hx(i, 2) - b.p[2])};
+      Vec3d q{0, 0, 0};  // R^T d
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) q[r] += double(b.R[c][r]) * d[c];
+      particles.push_back(i);
+      link_of.push_back(link);
+      local.push_back(q);
+    }
+  }
+  attached_ = particles.size();
+  skip_ = decltype(skip_)("splatsim::coupling::attached", n);
+  att_particle_ = decltype(att_particle_)("splatsim::coupling::att_particle", attached_);
+  att_link_ = decltype(att_link_)("splatsim::coupling::att_link", attached_);
+  att_local_ = decltype(att_local_)("splatsim::coupling::att_local", attached_);
+  auto hs = Kokkos::create_mirror_view(skip_);
+  auto hp = Kokkos::create_mirror_view(att_particle_);
+  auto hk = Kokkos::create_mirror_view(att_link_);
+  auto hq = Kokkos::create_mirror_view(att_local_);
+  for (int i = 0; i < n; ++i) hs(i) = owner[std::size_t(i)] >= 0 ? 1 : 0;
+  for (std::size_t j = 0; j < attached_; ++j) {
+    hp(j) = particles[j];
+    hk(j) = link_of[j];
+    for (int c = 0; c < 3; ++c) hq(j, c) = Real(local[j][c]);
+  }
+  Kokkos::deep_copy(skip_, hs);
+  Kokkos::deep_copy(att_particle_, hp);
+  Kokkos::deep_copy(att_link_, hk);
+  Kokkos::deep_copy(att_local_, hq);
+  // The attachments act inside every XPBD substep, like pins (once per World substep, after
+  // XPBD's substeps, the free attached particles would drift within them and be snapped back:
+  // measured, a hanging cloth then rings ever faster and the time step collapses).
+  part_.inner.push_back([this](const ExecSpace& exec, double h, int s) {
+    if (s == 0) {
+      before_ = linear_totals(bodies_);
+      pending_ = true;
+    }
+    const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
+    coupling::attach_particles(exec, att_particle_, att_link_, att_local_, part_.x, part_.mass, links, Real(h), s,
+                               bodies_.linear_quantum, bodies_.angular_quantum, bodies_.impulse);
+  });
+}
+
+void PositionProjectionCoupler::couple(const StepContext& ctx) {
+  ++substeps_;
+  const int n = static_cast<int>(part_.x.extent(0));
+  if (n == 0) return;
+  coupling::ProjectionParams<Real> p;
+  p.stiffness = Real(settings_.stiffness);
+  p.dt = Real(ctx.dt);
+  p.linear_quantum = bodies_.linear_quantum;
+  p.angular_quantum = bodies_.angular_quantum;
+  const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
+  auto hl = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bodies_.links);
+  // The particles' reach over the substep: their box at its start grown by max_speed dt and
+  // their radius, plus a radius of slack for the speed gained within the substep.
+  const Real reach = Real(double(part_.max_speed) * ctx.dt) + Real(2) * part_.max_radius;
+  std::vector<std::size_t> hit;
+  std::vector<double> speeds;
+  double body_speed = 0;
+  for (std::size_t k = 0; k < bodies_.shapes.size(); ++k) {
+    const BodyShape& s = bodies_.shapes[k];
+    const double speed = s.link >= 0 ? shape_speed(s, hl(s.link)) : 0.0;
+    if (!boxes_overlap(part_.lo, part_.hi, reach, s.lo, s.hi, Real(speed * ctx.dt))) {
+      ++skipped_;
+      continue;
+    }
+    hit.push_back(k);
+    speeds.push_back(speed);
+    body_speed = std::max(body_speed, speed);
+  }
+  const bool near = !hit.empty();
+  near_ = near;
+  if (!near && !pending_) return;
+  if (!pending_) before_ = linear_totals(bodies_);
+  pending_ = false;
+  long long moved = 0;
+  for (std::size_t h = 0; h < hit.size(); ++h) {
+    const BodyShape& s = bodies_.shapes[hit[h]];
+    const Real body_reach = Real(speeds[h] * ctx.dt);
+    ++launches_;
+    Real lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = s.lo[a] - body_reach - part_.max_radius;
+      hi[a] = s.hi[a] + body_reach + part_.max_radius;
+    }
+    const double mu = settings_.friction >= 0 ? settings_.friction : s.friction >= 0 ? s.friction : default_friction_;
+    moved += coupling::project_particles(ctx.exec, n, part_.x, part_.v, part_.mass, part_.inv_mass, part_.radius,
+                                         skip_, s.sdf, lo, hi, links, s.link, Real(mu), p, bodies_.impulse);
+  }
+  max_body_speed_ = body_speed;
+  moved_ += moved;
+  if (moved > 0) ++substeps_in_contact_;
+  const std::vector<long long> after = linear_totals(bodies_);
+  double mag2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double J = double(after[a] - before_[a]) * bodies_.linear_quantum;
+    total_impulse_[a] += J;
+    mag2 += J * J;
+  }
+  impulse_magnitude_ += std::sqrt(mag2);
+}
+
+double PositionProjectionCoupler::stable_dt(double cfl) const {
+  // Near a body, a particle moves at most cfl x its radius relative to it per World substep, so
+  // it cannot pass through a body between two projections.
+  if (!near_) return std::numeric_limits<double>::infinity();
+  const double v = double(part_.max_speed) + max_body_speed_;
+  if (!(v > 0) || !std::isfinite(v) || !(min_radius_ > 0) || !std::isfinite(min_radius_))
+    return std::numeric_limits<double>::infinity();
+  return cfl * min_radius_ / v;
+}
+
+nlohmann::json PositionProjectionCoupler::counters() const {
+  return {{"substeps", substeps_},
+          {"substeps_in_contact", substeps_in_contact_},
+          {"particle_updates", moved_},
+          {"launches", launches_},
+          {"skipped_launches", skipped_},
+          {"attached_particles", static_cast<long long>(attached_)},
+          {"impulse_to_bodies_Ns", {total_impulse_[0], total_impulse_[1], total_impulse_[2]}},
+          {"impulse_magnitude_sum_Ns", impulse_magnitude_}};
+}
+
+void register_position_projection_coupler(CouplerRegistry& registry) {
+  CouplerInfo info;
+  info.mechanism = "position_projection";
+  info.first = "xpbd";
+  info.second = "rigid";
+  info.slot = CouplingSlot::AfterProject;
+  info.order = 10;
+  info.description =
+      "rigid <-> XPBD: particles pushed out of body shapes and attached to links, reactions to the bodies (SPEC 6.2)";
+  info.create = [](const Scene& scene, Solver& xpbd, Solver& rigid) -> std::unique_ptr<Coupler> {
+    ParticleFace* particles = xpbd.particle_face();
+    BodyFace* bodies = rigid.body_face();
+    if (!particles || !bodies)
+      throw InputError("position_projection coupler: the xpbd solver has no particle face or rigid no body face");
+    return std::make_unique<PositionProjectionCoupler>(position_projection_settings(scene),
+                                                       rigid_settings(scene).friction, *particles, *bodies);
+  };
+  info.scene_keys = register_position_projection_keys;
+  registry.add(std::move(info));
+}
+
+}  // namespace splatsim
