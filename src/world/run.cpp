@@ -46,8 +46,10 @@ nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan
   j["precision"] = sizeof(Real) == 8 ? "double" : "float";
   j["plan"] = plan_json(scene, plan, &assets);
   j["solvers"] = nlohmann::json::array();
-  for (const auto& s : world.solvers()) {
-    nlohmann::json js = {{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()}};
+  for (std::size_t i = 0; i < world.solvers().size(); ++i) {
+    const auto& s = world.solvers()[i];
+    nlohmann::json js = {{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()},
+                         {"seconds", world.solver_seconds()[i]}};
     const auto counters = s->counters();
     if (!counters.empty()) {
       js["counters"] = nlohmann::json::object();
@@ -57,9 +59,10 @@ nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan
   }
   j["couplers"] = nlohmann::json::array();
   // What ran: every coupler with its counters (nodes touched, impulse exchanged, ...).
-  for (const auto& c : world.couplers()) {
+  for (std::size_t i = 0; i < world.couplers().size(); ++i) {
+    const auto& c = world.couplers()[i];
     nlohmann::json jc = {{"pair", c.plan.first + "-" + c.plan.second}, {"mechanism", c.plan.mechanism},
-                         {"slot", slot_name(c.plan.slot)}};
+                         {"slot", slot_name(c.plan.slot)}, {"seconds", world.coupler_seconds()[i]}};
     jc["counters"] = c.coupler->counters();
     j["couplers"].push_back(jc);
   }

@@ -1,6 +1,7 @@
 #include "world/world.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <string>
 
 #include "common/errors.hpp"
@@ -18,6 +19,8 @@ World::World(const Scene& scene, const Assets& assets, const Plan& plan, const S
     solvers_.push_back(registry.find(s.solver)->create(scene, assets, s.objects));
   for (const CouplerPlan& c : plan.couplers)
     couplers_.push_back({c, c.info->create(scene, *find(c.first), *find(c.second))});
+  solver_seconds_.assign(solvers_.size(), 0.0);
+  coupler_seconds_.assign(couplers_.size(), 0.0);
 }
 
 Solver* World::find(const std::string& name) const {
@@ -40,25 +43,38 @@ std::string World::dt_limiter() const {
   return who;
 }
 
+namespace {
+// Runs f, waits for its kernels, and adds the wall time to `seconds`.
+template <class F>
+void timed(double& seconds, F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  Kokkos::fence();
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
 double World::dt_and_limiter(std::string* who) const {
   double dt = sim_.max_dt;
   if (who) *who = "simulation.max_dt";
-  for (const auto& s : solvers_) {
-    const double d = s->stable_dt(sim_.cfl);
-    if (d < dt && who) *who = "solver '" + s->name() + "'";
+  for (std::size_t i = 0; i < solvers_.size(); ++i) {
+    double d = 0;
+    timed(solver_seconds_[i], [&] { d = solvers_[i]->stable_dt(sim_.cfl); });
+    if (d < dt && who) *who = "solver '" + solvers_[i]->name() + "'";
     dt = std::min(dt, d);
   }
-  for (const auto& c : couplers_) {
-    const double d = c.coupler->stable_dt(sim_.cfl);
-    if (d < dt && who) *who = "coupler '" + c.plan.mechanism + "'";
+  for (std::size_t i = 0; i < couplers_.size(); ++i) {
+    double d = 0;
+    timed(coupler_seconds_[i], [&] { d = couplers_[i].coupler->stable_dt(sim_.cfl); });
+    if (d < dt && who) *who = "coupler '" + couplers_[i].plan.mechanism + "'";
     dt = std::min(dt, d);
   }
   return dt;
 }
 
 void World::couple(CouplingSlot slot, const StepContext& ctx) {
-  for (const auto& c : couplers_)
-    if (c.plan.slot == slot) c.coupler->couple(ctx);
+  for (std::size_t i = 0; i < couplers_.size(); ++i)
+    if (couplers_[i].plan.slot == slot) timed(coupler_seconds_[i], [&] { couplers_[i].coupler->couple(ctx); });
 }
 
 double World::substep(double dt_limit) {
@@ -66,15 +82,16 @@ double World::substep(double dt_limit) {
   ctx.t = time_;
   ctx.dt = std::min(next_dt(), dt_limit);
   ctx.step = steps_;
-  for (const auto& s : solvers_) s->predict(ctx);
+  const std::size_t n = solvers_.size();
+  for (std::size_t i = 0; i < n; ++i) timed(solver_seconds_[i], [&] { solvers_[i]->predict(ctx); });
   couple(CouplingSlot::AfterPredict, ctx);
-  for (const auto& s : solvers_) s->project(ctx);
+  for (std::size_t i = 0; i < n; ++i) timed(solver_seconds_[i], [&] { solvers_[i]->project(ctx); });
   couple(CouplingSlot::AfterProject, ctx);
-  for (const auto& s : solvers_) s->finish(ctx);
+  for (std::size_t i = 0; i < n; ++i) timed(solver_seconds_[i], [&] { solvers_[i]->finish(ctx); });
   time_ += ctx.dt;
   last_dt_ = ctx.dt;
   ++steps_;
-  for (const auto& s : solvers_) s->check(ctx);
+  for (std::size_t i = 0; i < n; ++i) timed(solver_seconds_[i], [&] { solvers_[i]->check(ctx); });
   return ctx.dt;
 }
 

@@ -43,6 +43,10 @@ class World {
     std::unique_ptr<Coupler> coupler;
   };
   const std::vector<PlannedCoupler>& couplers() const { return couplers_; }
+  // Wall time spent in each solver (its stages and stable_dt) and coupler since the start, s,
+  // in the order of solvers() and couplers(); each call is fenced, so kernels count where they run.
+  const std::vector<double>& solver_seconds() const { return solver_seconds_; }
+  const std::vector<double>& coupler_seconds() const { return coupler_seconds_; }
 
   StateFrame state(int frame) const;
   GaussianCloud gaussians() const;  // every moving Gaussian the solvers export
@@ -55,6 +59,7 @@ class World {
   std::vector<PlannedCoupler> couplers_;  // in (slot, order) order
   void couple(CouplingSlot slot, const StepContext& ctx);
   double dt_and_limiter(std::string* who) const;  // next_dt(), and who sets it when who != null
+  mutable std::vector<double> solver_seconds_, coupler_seconds_;  // s (stable_dt is const)
   double time_ = 0;
   double last_dt_ = 0;
   std::int64_t steps_ = 0;
