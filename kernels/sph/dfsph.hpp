@@ -141,15 +141,20 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
 }
 
 // pv_i = factor pv_i where err_i > 0 (density_error's value: compressing, or predicted above rest
-// density), else 0: the warm start keeps the pressure where it is needed and drops it where a
-// particle has come free.
+// density) and the particle has at least min_neighbours fluid neighbours, else 0: the warm start
+// keeps the pressure where it is needed and drops it where a particle has come free. A lone
+// particle's value is left out: its factor is set by the boundary alone, 1 / (2 rho0^2 |grad Psi|^2),
+// so a value from a substep near the support's edge (|grad Psi| tiny, pi huge) applied one step
+// closer to the wall would throw it off at many times its speed.
 template <class Exec, class T, class Device>
 void warm_start_where_compressed(const Exec& exec, const Particles<T, Device>& p, const Kokkos::View<T*, Device>& pv,
-                                 T factor) {
+                                 T factor, int min_neighbours = 0) {
   const auto err = p.err;
+  const auto count = p.nbr_count;
   Kokkos::parallel_for(
-      "splatsim::sph::warm_start_compressed", Kokkos::RangePolicy<Exec>(exec, 0, p.size()),
-      KOKKOS_LAMBDA(const int i) { pv(i) = err(i) > T(0) ? factor * pv(i) : T(0); });
+      "splatsim::sph::warm_start_compressed", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
+        pv(i) = err(i) > T(0) && count(i) >= min_neighbours ? factor * pv(i) : T(0);
+      });
 }
 
 }  // namespace splatsim::sph

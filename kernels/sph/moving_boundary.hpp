@@ -109,4 +109,31 @@ long moving_boundary_reaction(const Exec& exec, const Particles<T, Device>& p, c
   return touched;
 }
 
+// The hard boundary of a moving shape (positions only, so no momentum changes): the end of
+// each particle's path, p.a, is pushed out to `margin` from the shape where it will be at the
+// substep's end, taken to first order as the start pose moved by the link's velocity at the
+// point (y is compared with the start-pose SDF at y - dt v_b(y)). Velocities are the SDF
+// impulses' business (the coupler, before this); without this stop a particle that ends inside
+// a body would be thrown out by the density solve at (depth / dt).
+template <class Exec, class T, class Device, class Sdf>
+void push_out_of_moving(const Exec& exec, const Particles<T, Device>& p, const Sdf& sdf, const T box_lo[3],
+                        const T box_hi[3], T grow, T dt, T margin,
+                        const Kokkos::View<const coupling::BodyLinkState<T>*, Device>& links, int link) {
+  const auto y = p.a;
+  const T lo[3] = {box_lo[0], box_lo[1], box_lo[2]}, hi[3] = {box_hi[0], box_hi[1], box_hi[2]};
+  Kokkos::parallel_for(
+      "splatsim::sph::push_out_of_moving", Kokkos::RangePolicy<Exec>(exec, 0, p.size()), KOKKOS_LAMBDA(const int i) {
+        T q[3] = {y(i, 0), y(i, 1), y(i, 2)};
+        const T blo[3] = {lo[0], lo[1], lo[2]}, bhi[3] = {hi[0], hi[1], hi[2]};
+        if (!in_grown_box(q, blo, bhi, grow)) return;
+        T vb[3] = {T(0), T(0), T(0)};
+        if (link >= 0) links(link).point_velocity(q, vb);
+        const T q0[3] = {q[0] - dt * vb[0], q[1] - dt * vb[1], q[2] - dt * vb[2]};
+        if (!(sdf.distance(q0) < margin)) return;
+        T n[3];
+        const T d = sdf.distance_normal(q0, n);
+        for (int a = 0; a < 3; ++a) y(i, a) = q[a] + (margin - d) * n[a];
+      });
+}
+
 }  // namespace splatsim::sph

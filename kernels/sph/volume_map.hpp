@@ -47,7 +47,10 @@ void build_volume_map(const Exec& exec, const Kokkos::View<float***, Kokkos::Lay
         const T x[3] = {R00 * p[0] + R01 * p[1] + R02 * p[2] + t0, R10 * p[0] + R11 * p[1] + R12 * p[2] + t1,
                         R20 * p[0] + R21 * p[1] + R22 * p[2] + t2};
         T F = T(0);
-        if (sdf.distance(x) < h + spacing) {  // farther: nothing of the solid within the support
+        const T d0 = sdf.distance(x);
+        if (d0 < -h - spacing) {
+          F = T(1);  // deep inside: the support is all solid
+        } else if (d0 < h + spacing) {  // farther out: nothing of the solid within the support
           for (int s = 0; s < ns; ++s) {
             const T y[3] = {x[0] + samples(s, 0), x[1] + samples(s, 1), x[2] + samples(s, 2)};
             F += samples(s, 3) * solid_ramp(sdf.distance(y), spacing);

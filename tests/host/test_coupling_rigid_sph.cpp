@@ -1,12 +1,15 @@
 // Rigid <-> SPH two-way coupling (SPEC section 6, item 1 at the particles; issue 13): bodies are
 // moving boundaries of the fluid's density and pressure, whose reaction they take (buoyancy), and
 // SDF impulses act on the particles in their bands. Archimedes for a floating and a sinking box,
-// linear momentum exchanged to round-off through an impact, and the broad phase.
+// linear momentum exchanged to round-off through an impact, the broad phase, and the coarse
+// scenes/water_over_arm.toml.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -123,11 +126,11 @@ std::string tank_with_box(double density, double bottom, double duration, bool g
 // Archimedes: a box of density 500 floats in water of density 1000 with half its height under
 // the surface. It starts at that draft; what holds it there is the fluid's pressure on it (the
 // moving boundary's reaction), so a missing or mis-scaled pressure coupling makes it sink or rise.
-// Measured at r = 5 mm (the draft 6 r): -15.8 % (the box rides 4.7 mm, about r, high): the SPH
-// boundary's pressure on a body acts as if the body were about r/2 thicker on its wetted faces,
-// an error of the kernel-smoothed boundary that shrinks with r, not of the coupling (the pressure
-// impulse carries the weight, checked below). The 3 % the issue asks for is not met at this
-// resolution; the bound here is what it measures, with a margin.
+// Measured at r = 5 mm (the draft 6 r): -12.7 % (the box rides 3.8 mm, about 0.8 r, high): the
+// SPH boundary's pressure on a body acts as if the body were thicker on its wetted faces, an error
+// of the kernel-smoothed boundary that shrinks with r, not of the exchange (the pressure impulse
+// carries the weight, checked below). The 3 % the issue asks for is not met at this resolution;
+// the bound here is what it measures, with a margin.
 TEST(CouplingRigidSph, FloatingBoxDraftIsHalfItsHeight) {
   SphRun r(tank_with_box(500, 0.07, 0.8, false));
   ASSERT_EQ(r.world->couplers().size(), 1u);
@@ -237,4 +240,40 @@ TEST(CouplingRigidSph, FarApartLaunchesNoKernel) {
   EXPECT_GT(r.coupler().launches_skipped(), 10);
   EXPECT_EQ(r.coupler().launches_skipped(), c.moving_skipped);  // one shape, one skip per substep each
   EXPECT_EQ(r.coupler().particles_touched(), 0);
+}
+
+// scenes/water_over_arm.toml, coarse (r = 1 cm instead of 6 mm: 1,215 particles; max_dt 1e-3 s),
+// until t = 0.35 s, before the water spreading on the floor reaches a side wall: the arm yawing
+// towards +y under the falling water sweeps it sideways and carries part of its weight. Slip
+// walls and the floor push only along their normals, so the water's y momentum is exactly what
+// the arm gave it: the opposite of the y impulse the arm received (pressure plus SDF impulses).
+TEST(CouplingRigidSph, WaterOverArmCoarse) {
+  std::ifstream in(std::string(SPLATSIM_SOURCE_DIR) + "/scenes/water_over_arm.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const auto set = [&](const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  set("particle_radius = 0.006", "particle_radius = 0.01");
+  set("max_dt = 4e-4", "max_dt = 1e-3");
+  test::SceneWorld run(text, std::string(SPLATSIM_SOURCE_DIR) + "/scenes/water_over_arm.toml");
+  SphSolver& sph = run.solver<SphSolver>("sph");
+  const auto& coupler = *dynamic_cast<const SdfImpulseSphCoupler*>(run.world->couplers().at(0).coupler.get());
+  ASSERT_EQ(sph.particles().size(), 9 * 9 * 15);
+  run.world->advance_to(0.35);
+  double P[3];
+  sph_momentum(sph, P);
+  const auto& c = sph.solve_counters();
+  const double Jy = c.moving_impulse[1] + coupler.total_impulse()[1];
+  const double Jz = c.moving_impulse[2] + coupler.total_impulse()[2];
+  const double mass = 1215 * 1000 * 0.02 * 0.02 * 0.02;  // kg: a lattice particle holds (2r)^3 of water
+  std::printf("water y momentum %.4f N s, arm's y impulse %.4f N s (pressure %.4f), z impulse %.4f N s (m g t = %.3f)\n",
+              P[1], Jy, c.moving_impulse[1], Jz, mass * 9.81 * 0.35);
+  EXPECT_GT(P[1], 0.2) << "the arm swept the water towards +y";
+  EXPECT_NEAR(P[1], -Jy, 1e-9 * mass * 9.81 * 0.35) << "y momentum exchanged between water and arm only";
+  EXPECT_LT(Jz, -0.1 * mass * 9.81 * 0.35) << "the arm carried part of the water's weight";
+  EXPECT_GT(coupler.particles_touched(), 1000);
 }

@@ -13,7 +13,7 @@
 namespace splatsim {
 
 namespace {
-constexpr int kSamplesPerH = 6;     // support offsets: a lattice of h/6 (about 900 inside |y| < h)
+constexpr int kSamplesPerH = 4;     // support offsets: a lattice of h/4 (about 260 inside |y| < h)
 constexpr int kPlaneSamples = 1025;  // F_plane over [-h, h]
 
 // Offsets filling the support (x, y, z, weight rows; weights W(|y|) summing to 1).
@@ -60,7 +60,7 @@ void local_extent(const geometry::SdfSampler<Real, Device>& s, const Real wlo[3]
 
 void SphSolver::build_volume_map(const ExecSpace& exec, size_t k) {
   const BodyShape& s = face_.moving_boundaries->shapes[k];
-  const Real h = kernel_.h, dx = Real(settings_.particle_radius);
+  const Real h = kernel_.h, dx = Real(2 * settings_.particle_radius);  // the map is smooth on the scale h = 4r
   if (map_samples_.extent(0) == 0) {
     const std::vector<double> hs = support_samples(kernel_, kSamplesPerH);
     map_spacing_ = h / Real(kSamplesPerH);
@@ -146,6 +146,24 @@ void SphSolver::moving_boundary_reactions(const StepContext& ctx) {
   long long after[3];
   totals(after);
   for (int a = 0; a < 3; ++a) counters_.moving_impulse[a] += double(after[a] - before[a]) * bodies.linear_quantum;
+}
+
+}  // namespace splatsim
+
+namespace splatsim {
+
+// Moving shapes' hard boundary on the paths' ends (finish, before the wall clamp).
+void SphSolver::push_out_of_moving_boundaries(const ExecSpace& exec, double dt) {
+  const BodyFace& bodies = *face_.moving_boundaries;
+  if (moving_near_.size() != bodies.shapes.size()) return;
+  const Kokkos::View<const BodyLinkState*, Device> links = bodies.links;
+  // A shape moves less than h per substep (the coupler's stable_dt keeps it under cfl 2r).
+  const Real reach = kernel_.h;
+  for (size_t k = 0; k < bodies.shapes.size(); ++k) {
+    if (!moving_near_[k]) continue;
+    const BodyShape& s = bodies.shapes[k];
+    sph::push_out_of_moving(exec, p_, s.sdf, s.lo, s.hi, reach, Real(dt), margin_, links, s.link);
+  }
 }
 
 }  // namespace splatsim

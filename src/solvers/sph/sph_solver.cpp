@@ -323,7 +323,7 @@ void SphSolver::divergence_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: half of last substep's divergence pressure, where the fluid is compressing.
   sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence);
-  sph::warm_start_where_compressed(exec, p_, p_.pi_v, Real(0.5));
+  sph::warm_start_where_compressed(exec, p_, p_.pi_v, Real(0.5), kMinNeighboursDivergence);
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi_v);
   double err = sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence) * ctx.dt;
   int it = 0;
@@ -343,7 +343,7 @@ void SphSolver::density_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: last substep's pressure, kept where the predicted density is above rest.
   sph::density_error(exec, p_, kernel_, dt, 1, 0);
-  sph::warm_start_where_compressed(exec, p_, p_.pi, Real(1));
+  sph::warm_start_where_compressed(exec, p_, p_.pi, Real(1), kMinNeighboursDivergence);
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi);
   double err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
   int it = 0;
@@ -381,6 +381,7 @@ void SphSolver::finish(const StepContext& ctx) {
     const int kind = c.wall == mpm::kWallSticky ? sph::kSticky : (c.wall == mpm::kWallSlip ? sph::kSlip : sph::kFriction);
     sph::collide_sdf(exec, p_, c.sdf, margin_, kind, c.friction);
   }
+  if (face_.moving_boundaries) push_out_of_moving_boundaries(exec, ctx.dt);
   max_v2_ = sph::move_inside_walls(exec, p_, lo_, hi_, margin_, wall_kind_, wall_friction_);
 }
 

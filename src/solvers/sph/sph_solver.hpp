@@ -120,6 +120,7 @@ class SphSolver final : public Solver {
   void add_moving_boundaries(const ExecSpace& exec);
   void moving_boundary_reactions(const StepContext& ctx);
   void build_volume_map(const ExecSpace& exec, size_t shape);
+  void push_out_of_moving_boundaries(const ExecSpace& exec, double dt);
   void divergence_solve(const StepContext& ctx);
   void density_solve(const StepContext& ctx);
   std::vector<double> host_pi_rho2() const;
