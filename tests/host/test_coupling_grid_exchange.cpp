@@ -7,9 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "couplers/grid_exchange/grid_exchange_coupler.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
@@ -22,7 +25,8 @@ using namespace splatsim;
 namespace {
 
 struct SceneRun : test::SceneWorld {
-  explicit SceneRun(const std::string& text) : SceneWorld(text, "grid_exchange_test.toml") {}
+  explicit SceneRun(const std::string& text, const std::string& path = "grid_exchange_test.toml")
+      : SceneWorld(text, path) {}
   MpmSolver& mpm() { return solver<MpmSolver>("mpm"); }
   ParticleFace& other(const std::string& name) { return *world->find(name)->particle_face(); }
   const GridExchangeCoupler& coupler() {
@@ -325,4 +329,119 @@ thickness = 0.005
   EXPECT_GT(lowest, 0.03) << "the cloth rests on the sand, not on the floor";
   EXPECT_LT(lowest, 0.11) << "it fell from 0.13 m onto the sand (top near 0.08 m)";
   EXPECT_LT(vmax, 0.2) << "and has come to rest";
+}
+
+namespace {
+std::string shipped_scene(const std::string& name, const std::vector<std::pair<std::string, std::string>>& edits) {
+  std::ifstream in(std::string(SPLATSIM_SOURCE_DIR) + "/scenes/" + name);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const auto& e : edits) {
+    const size_t at = text.find(e.first);
+    if (at == std::string::npos) throw std::logic_error("scene text not found: " + e.first);
+    text.replace(at, e.first.size(), e.second);
+  }
+  return text;
+}
+}  // namespace
+
+// scenes/jelly_into_water.toml, coarse (MPM cells 2 cm, SPH radius 1 cm): the donut jelly flies
+// over the pool wall, splashes in (water thrown above the wall's top) and is stopped by the water,
+// which took its downward momentum through the coupler; at t = 0.7 s it floats in the pool
+// (measured: fastest fall 1.23 m/s sampled, 16.5 N s from the water, vz -0.035 m/s at the end).
+TEST(CouplingGridExchange, JellyIntoWaterSceneCoarse) {
+  SceneRun r(shipped_scene("jelly_into_water.toml", {{"cell_size = 0.01 ", "cell_size = 0.02 "},
+                                                     {"particle_radius = 0.006", "particle_radius = 0.01 "}}),
+             std::string(SPLATSIM_SOURCE_DIR) + "/scenes/jelly_into_water.toml");
+  const double m = mpm_moments(r.mpm()).m;
+  double splash = 0, fastest_down = 0;
+  for (int f = 1; f <= 14; ++f) {
+    r.world->advance_to(0.05 * f);
+    const Moments j = mpm_moments(r.mpm()), w = face_moments(r.other("sph"));
+    splash = std::max(splash, w.hi[2]);
+    fastest_down = std::min(fastest_down, j.P[2] / j.m);
+  }
+  const Moments j = mpm_moments(r.mpm());
+  const double* to_mpm = r.coupler().momentum_to_mpm();
+  std::printf("donut %.3f kg at (%.3f, %.3f, %.3f) m, vz %.3f m/s (fastest down %.3f); water up to z = %.3f m; "
+              "momentum from the water %.3f N s (z)\n",
+              m, j.c[0], j.c[1], j.c[2], j.P[2] / m, fastest_down, splash, to_mpm[2]);
+  EXPECT_GT(j.c[0], 0.45) << "in the pool";
+  EXPECT_LT(j.c[2], 0.12) << "in the water, not above it";
+  EXPECT_GT(splash, 0.16) << "a splash above the wall";
+  EXPECT_LT(fastest_down, -1.0) << "sampled every 0.05 s";
+  EXPECT_GT(j.P[2] / m, 0.5 * fastest_down) << "the water stopped it";
+  EXPECT_GT(to_mpm[2], m * -fastest_down) << "its fall was stopped and it is held up";
+}
+
+namespace {
+// Whether p lies in the tet (a, b, c, d) (barycentric coordinates all >= 0).
+bool in_tet(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
+  const auto sub = [](const Vec3d& u, const Vec3d& v) { return Vec3d{u[0] - v[0], u[1] - v[1], u[2] - v[2]}; };
+  const auto det = [](const Vec3d& u, const Vec3d& v, const Vec3d& w) {
+    return u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0]) + u[2] * (v[0] * w[1] - v[1] * w[0]);
+  };
+  const Vec3d e1 = sub(b, a), e2 = sub(c, a), e3 = sub(d, a), q = sub(p, a);
+  const double D = det(e1, e2, e3);
+  if (!(std::abs(D) > 0)) return false;
+  const double l1 = det(q, e2, e3) / D, l2 = det(e1, q, e3) / D, l3 = det(e1, e2, q) / D;
+  return l1 >= 0 && l2 >= 0 && l3 >= 0 && l1 + l2 + l3 <= 1;
+}
+}  // namespace
+
+// scenes/sand_on_bunny.toml, coarse (MPM cells 1.6 cm, a 10^3 lattice bunny): the sand lands on the
+// bunny, which is pressed down, and sheds onto the floor around it; no sand particle is inside
+// the bunny's tets deeper than one cell from its surface (the nearest surface particle), and
+// the bunny carried the sand's weight while it lay on it (momentum to the sand upwards).
+TEST(CouplingGridExchange, SandOnBunnySceneCoarse) {
+  const double dx = 0.016;
+  SceneRun r(shipped_scene("sand_on_bunny.toml", {{"cell_size = 0.008 ", "cell_size = 0.016 "},
+                                                  {"resolution = [17, 17, 17]", "resolution = [10, 10, 10]"}}),
+             std::string(SPLATSIM_SOURCE_DIR) + "/scenes/sand_on_bunny.toml");
+  XpbdSolver& bunny = r.solver<XpbdSolver>("xpbd");
+  const auto top = [&] {
+    double z = 0;
+    for (const Vec3d& p : bunny.positions()) z = std::max(z, p[2]);
+    return z;
+  };
+  const double top0 = top();
+  double lowest_top = top0;
+  for (int f = 1; f <= 8; ++f) {
+    r.world->advance_to(0.1 * f);
+    lowest_top = std::min(lowest_top, top());
+  }
+  const std::vector<Vec3d> x = bunny.positions();
+  std::vector<char> on_surface(x.size(), 0);
+  for (const auto& t : bunny.model().triangles)
+    for (int k : t) on_surface[size_t(k)] = 1;
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.mpm().particles().x);
+  int inside = 0, deep = 0, on_floor = 0;
+  double deepest = 0;
+  for (size_t p = 0; p < hs.extent(0); ++p) {
+    const Vec3d s{hs(p, 0), hs(p, 1), hs(p, 2)};
+    if (s[2] < 0.03) ++on_floor;
+    bool in = false;
+    for (const auto& t : bunny.model().tets)
+      if (in_tet(s, x[size_t(t[0])], x[size_t(t[1])], x[size_t(t[2])], x[size_t(t[3])])) {
+        in = true;
+        break;
+      }
+    if (!in) continue;
+    ++inside;
+    double d = 1e30;
+    for (size_t q = 0; q < x.size(); ++q)
+      if (on_surface[q])
+        d = std::min(d, std::hypot(s[0] - x[q][0], s[1] - x[q][1], s[2] - x[q][2]));
+    deepest = std::max(deepest, d);
+    if (d > dx) ++deep;
+  }
+  const double* to_mpm = r.coupler().momentum_to_mpm();
+  std::printf("bunny top %.4f -> lowest %.4f m; %zu sand particles, %d on the floor, %d inside the bunny's tets "
+              "(deepest %.4f m = %.2f cells from its surface, %d beyond a cell); momentum to the sand %.3f N s (z)\n",
+              top0, lowest_top, hs.extent(0), on_floor, inside, deepest, deepest / dx, deep, to_mpm[2]);
+  EXPECT_LT(lowest_top, top0 - 0.005) << "the bunny was pressed down";
+  EXPECT_GT(on_floor, int(hs.extent(0) / 4)) << "sand shed onto the floor";
+  EXPECT_EQ(deep, 0) << "no sand deeper than a cell inside the bunny";
+  EXPECT_GT(to_mpm[2], 0.5) << "the bunny pushed the sand up";
 }

@@ -34,7 +34,8 @@ TEST(ShippedScenes, ParseLoadAndPlan) {
   for (const char* want : {"jelly_drop.toml: mpm ", "donut_jelly.toml: mpm ", "jelly_bowl.toml: mpm ",
                            "arm_sweep.toml: rigid ", "donut_toss.toml: rigid ",
                            "sand_onto_donut.toml: mpm ", "snowball_and_metal_bar.toml: mpm ",
-                           "cloth_over_dome.toml: xpbd ", "dam_break_pillar.toml: sph "})
+                           "cloth_over_dome.toml: xpbd ", "dam_break_pillar.toml: sph ",
+                           "jelly_into_water.toml: mpm sph ", "sand_on_bunny.toml: mpm xpbd "})
     EXPECT_TRUE(seen.count(want)) << want;
 }
 

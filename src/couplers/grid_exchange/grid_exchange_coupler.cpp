@@ -42,6 +42,7 @@ void GridExchangeCoupler::couple(const StepContext& ctx) {
     box.hi[a] = int(std::min(double(g.n[a] - 1), std::floor((hi - double(g.origin[a])) / double(g.dx))));
     empty = !(box.lo[a] <= box.hi[a]);
   }
+  near_ = !empty;
   if (empty) {
     ++skipped_;
     return;
@@ -86,7 +87,9 @@ void GridExchangeCoupler::couple(const StepContext& ctx) {
 
 double GridExchangeCoupler::stable_dt(double cfl) const {
   // An external particle crosses at most cfl MPM cells per substep (the MPM solver's own bound
-  // sees only its particles).
+  // sees only its particles), while the two are in reach of each other (the last substep was
+  // not skipped): far apart, a fast particle elsewhere need not shorten the step.
+  if (!near_) return std::numeric_limits<double>::infinity();
   const double v = double(particles_.max_speed);
   if (!(v > 0) || !std::isfinite(v)) return std::numeric_limits<double>::infinity();
   return cfl * double(grid_.geom.dx) / v;

@@ -43,6 +43,7 @@ class GridExchangeCoupler final : public Coupler {
   int pic_, slip_;
   Real separation_;
   long long pushes_ = 0;
+  bool near_ = true;  // the boxes overlapped in the last substep (or none ran yet)
   long long substeps_ = 0, launches_ = 0, skipped_ = 0, node_exchanges_ = 0;
   double to_mpm_[3] = {0, 0, 0};
   double exchanged_ = 0;  // sum over substeps of |momentum to the MPM nodes|, N s
