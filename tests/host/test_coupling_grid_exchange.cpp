@@ -200,6 +200,89 @@ double min_z(const MpmSolver& s) {
   return z;
 }
 
+// A jelly thrown (zero gravity) at a cloth whose every particle is pinned (compliance 0: kinematic):
+// the pinned particles count as infinitely heavy, so they never move and the nodes they reach
+// take their velocity (zero): the jelly is stopped in front of the cloth and, being elastic,
+// bounces back (measured: momentum 1.0 -> -0.84 N s, its front never past x = 0.49 m).
+TEST(CouplingGridExchange, PinnedParticlesAreInfinitelyHeavy) {
+  SceneRun r(std::string(kZeroG) + jelly("[0.45, 0.5, 0.5]", "[0.1, 0.1, 0.1]", "velocity = [1.0, 0, 0]", 1000, 2e4) +
+             R"(
+[[object]]
+name = "screen"
+solver = "xpbd"
+kind = "cloth"
+shape = "grid"
+center = [0.6, 0.5, 0.5]
+size = [0, 0.2, 0.2]
+resolution = [1, 5, 5]
+density = 0.1
+)" + std::string(R"([[object.pin]]
+point = [0.6, 0.40, 0.40]
+[[object.pin]]
+point = [0.6, 0.40, 0.45]
+[[object.pin]]
+point = [0.6, 0.40, 0.50]
+[[object.pin]]
+point = [0.6, 0.40, 0.55]
+[[object.pin]]
+point = [0.6, 0.40, 0.60]
+[[object.pin]]
+point = [0.6, 0.45, 0.40]
+[[object.pin]]
+point = [0.6, 0.45, 0.45]
+[[object.pin]]
+point = [0.6, 0.45, 0.50]
+[[object.pin]]
+point = [0.6, 0.45, 0.55]
+[[object.pin]]
+point = [0.6, 0.45, 0.60]
+[[object.pin]]
+point = [0.6, 0.50, 0.40]
+[[object.pin]]
+point = [0.6, 0.50, 0.45]
+[[object.pin]]
+point = [0.6, 0.50, 0.50]
+[[object.pin]]
+point = [0.6, 0.50, 0.55]
+[[object.pin]]
+point = [0.6, 0.50, 0.60]
+[[object.pin]]
+point = [0.6, 0.55, 0.40]
+[[object.pin]]
+point = [0.6, 0.55, 0.45]
+[[object.pin]]
+point = [0.6, 0.55, 0.50]
+[[object.pin]]
+point = [0.6, 0.55, 0.55]
+[[object.pin]]
+point = [0.6, 0.55, 0.60]
+[[object.pin]]
+point = [0.6, 0.60, 0.40]
+[[object.pin]]
+point = [0.6, 0.60, 0.45]
+[[object.pin]]
+point = [0.6, 0.60, 0.50]
+[[object.pin]]
+point = [0.6, 0.60, 0.55]
+[[object.pin]]
+point = [0.6, 0.60, 0.60]
+)"));
+  const auto x0 = r.solver<XpbdSolver>("xpbd").positions();
+  const Moments j0 = mpm_moments(r.mpm());
+  r.world->advance_to(0.2);
+  const auto x1 = r.solver<XpbdSolver>("xpbd").positions();
+  double moved = 0;
+  for (size_t q = 0; q < x0.size(); ++q)
+    for (int a = 0; a < 3; ++a) moved = std::max(moved, std::abs(x1[q][a] - x0[q][a]));
+  const Moments j = mpm_moments(r.mpm());
+  std::printf("pinned cloth moved %.3e m; jelly momentum %.4f -> %.4f N s, front at x = %.4f m\n", moved, j0.P[0],
+              j.P[0], j.hi[0]);
+  EXPECT_EQ(moved, 0.0);
+  EXPECT_LT(j.P[0], 0.2 * j0.P[0]) << "the jelly was stopped (and bounced)";
+  EXPECT_LT(j.hi[0], 0.6) << "in front of the cloth";
+  EXPECT_GT(r.coupler().node_exchanges(), 0);
+}
+
 // A jelly slab (500 kg/m^3, 0.2 x 0.2 x 0.1 m: wide enough to float upright; a cube of half the
 // water's density tips over) set on SPH water (1000 kg/m^3) with slip contact floats steadily,
 // with no water getting into it, at a draft near the density ratio's. Measured over the last 0.6 s:
