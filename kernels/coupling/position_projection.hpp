@@ -2,15 +2,16 @@
 // Rigid <-> PBD coupling by position projection (SPEC section 6, item 2), and attachments of
 // PBD particles to rigid links.
 //
+// Both act inside every XPBD substep of length h (ParticleFace::inner: after the constraint
+// sweeps, before the velocity update v = (x - x_prev) / h), so the velocity follows from the
+// position change as SPEC 6.2 says, and a cloth meets a body as it meets a static collider.
+//
 // Contact: a free particle (inv_mass > 0) of radius r at signed distance d < r (normal n) from a
-// body shape is moved x += k (r - d) n (stiffness k in [0, 1]); its velocity follows from the
-// position change, v += min(k (r - d) / dt, -v_n) n, where v_n < 0 is the particle's normal velocity
-// relative to the body (the kick stops at a halt: an overlap it did not fly into is removed
-// without one). Optional Coulomb friction (mu > 0): the particle's
-// tangential velocity relative to the body, v_t, loses min(|v_t|, mu |dv_n|) (|dv_t| <= mu |dv_n|,
-// the Coulomb cone on the velocity changes) and its position the matching dv_t dt.
-// The body is where it will be at the substep's end: the SDF, placed at the substep's start, is
-// read at x - u_b dt (u_b: the body's point velocity at x over the substep, the face's twist).
+// body shape is moved x += k (r - d) n (stiffness k in [0, 1]). Optional Coulomb friction
+// (mu > 0): its tangential motion over the substep relative to the body loses at most
+// mu k (r - d) (PBD friction, Macklin et al. 2014). The body is where it is at the substep's end:
+// the SDF, placed at the World substep's start, is read at x - u_b t (u_b: the body's point
+// velocity at x, the face's twist; t: the time since the World substep's start).
 //
 // Attachment: a particle bound to a link at a point fixed in the link frame is set onto that
 // point in every XPBD substep (the coupler's hook in ParticleFace::inner), so it follows the link
@@ -28,7 +29,8 @@ namespace splatsim::coupling {
 template <class T>
 struct ProjectionParams {
   T stiffness = T(1);  // k in [0, 1]
-  T dt = T(0);         // the World substep, s
+  T h = T(0);          // the XPBD substep, s
+  T elapsed = T(0);    // time from the World substep's start to this XPBD substep's end, s
   double linear_quantum = 0, angular_quantum = 0;  // N s, N m s per fixed-point unit
 };
 
@@ -56,12 +58,14 @@ KOKKOS_INLINE_FUNCTION void react(const BodyLinkState<T>& b, int link, const T x
   }
 }
 
-// One body shape against the particles [0, n): `lo`/`hi` is the shape's world box grown by the
-// reach (particles outside it are rejected before the SDF is read); `skip(i)` != 0 marks
-// particles the coupler handles otherwise (attached ones). Returns the particles moved.
+// One body shape against the particles [0, n), inside an XPBD substep of length h (after its
+// constraint sweeps, before its velocity update v = dx / h): `lo`/`hi` is the shape's world box
+// grown by the reach (particles outside it are rejected before the SDF is read); `skip(i)` != 0
+// marks particles the coupler handles otherwise (attached ones); x_prev the positions at the
+// substep's start (the friction reads the motion x - x_prev). Returns the particles moved.
 template <class Exec, class T, class Device, class Sampler>
 long project_particles(const Exec& exec, int n, const Kokkos::View<T* [3], Device>& x,
-                       const Kokkos::View<T* [3], Device>& v, const Kokkos::View<T*, Device>& mass,
+                       const Kokkos::View<T* [3], Device>& x_prev, const Kokkos::View<T*, Device>& mass,
                        const Kokkos::View<T*, Device>& inv_mass, const Kokkos::View<T*, Device>& radius,
                        const Kokkos::View<int*, Device>& skip, const Sampler& sdf, const T lo[3], const T hi[3],
                        const Kokkos::View<const BodyLinkState<T>*, Device>& links, int link, T mu,
@@ -81,8 +85,8 @@ long project_particles(const Exec& exec, int n, const Kokkos::View<T* [3], Devic
         T ub[3] = {T(0), T(0), T(0)};
         const bool dynamic = link >= 0 && links(link).dynamic;
         if (link >= 0) links(link).point_velocity(xi, ub);
-        // The particle in the body's start frame, i.e. relative to where the body is at the end.
-        const T xq[3] = {xi[0] - ub[0] * p.dt, xi[1] - ub[1] * p.dt, xi[2] - ub[2] * p.dt};
+        // The particle in the body's start frame, i.e. relative to where the body is at this substep's end.
+        const T xq[3] = {xi[0] - ub[0] * p.elapsed, xi[1] - ub[1] * p.elapsed, xi[2] - ub[2] * p.elapsed};
         const S xs[3] = {static_cast<S>(xq[0]), static_cast<S>(xq[1]), static_cast<S>(xq[2])};
         const T r = radius(i);
         if (!(sdf.distance(xs) < static_cast<S>(r))) return;  // cheap rejection first
@@ -91,32 +95,27 @@ long project_particles(const Exec& exec, int n, const Kokkos::View<T* [3], Devic
         if (!(d < r)) return;
         const T nrm[3] = {static_cast<T>(ns[0]), static_cast<T>(ns[1]), static_cast<T>(ns[2])};
         const T push = p.stiffness * (r - d);  // m along n
-        const T vi[3] = {v(i, 0), v(i, 1), v(i, 2)};
-        const T vrel[3] = {vi[0] - ub[0], vi[1] - ub[1], vi[2] - ub[2]};
-        const T vn = vrel[0] * nrm[0] + vrel[1] * nrm[1] + vrel[2] * nrm[2];
-        // The velocity follows the push, but no further than stopping the approach: an overlap
-        // the particle did not fly into (present at the start, or pulled in by its constraints)
-        // is removed without a kick of push / dt, which would grow as dt shrinks.
-        const T dvn = kmath::fmin(push / p.dt, kmath::fmax(T(0), -vn));  // m/s along n
-        T dv[3];
-        for (int a = 0; a < 3; ++a) dv[a] = dvn * nrm[a];
+        T dx[3];
+        for (int a = 0; a < 3; ++a) dx[a] = push * nrm[a];
         if (mu > T(0)) {
-          const T vt[3] = {vrel[0] - vn * nrm[0], vrel[1] - vn * nrm[1], vrel[2] - vn * nrm[2]};
-          const T vt_len = kmath::sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
-          if (vt_len > T(0)) {
-            const T keep = T(1) - kmath::fmin(T(1), mu * dvn / vt_len);  // fraction of v_t left
-            for (int a = 0; a < 3; ++a) dv[a] -= (T(1) - keep) * vt[a];
+          // Tangential motion over the substep relative to the body, (x - x_prev) - u_b h, loses at most mu x push.
+          T st[3];
+          for (int a = 0; a < 3; ++a) st[a] = xi[a] - x_prev(i, a) - ub[a] * p.h;
+          const T sn = st[0] * nrm[0] + st[1] * nrm[1] + st[2] * nrm[2];
+          for (int a = 0; a < 3; ++a) st[a] -= sn * nrm[a];
+          const T len = kmath::sqrt(st[0] * st[0] + st[1] * st[1] + st[2] * st[2]);
+          if (len > T(0)) {
+            const T cut = kmath::fmin(T(1), mu * push / len);
+            for (int a = 0; a < 3; ++a) dx[a] -= cut * st[a];
           }
         }
+        // The move's momentum m dx / h (the velocity update turns dx into dx / h), in whole quanta.
         const T m = mass(i);
+        T dv[3];
+        for (int a = 0; a < 3; ++a) dv[a] = dx[a] / p.h;
         long long q[3];
         if (!quantise(m, dv, p.linear_quantum, q)) return;
-        for (int a = 0; a < 3; ++a) {
-          const T dva = static_cast<T>(static_cast<double>(q[a]) * p.linear_quantum) / m;
-          // Normal push as asked; the tangential velocity change also moves the particle back by dv_t dt.
-          x(i, a) = xi[a] + push * nrm[a] + (dv[a] - dvn * nrm[a]) * p.dt;
-          v(i, a) += dva;
-        }
+        for (int a = 0; a < 3; ++a) x(i, a) = xi[a] + static_cast<T>(static_cast<double>(q[a]) * p.linear_quantum) / m * p.h;
         ++count;
         if (dynamic) react(links(link), link, xq, q, p.linear_quantum, p.angular_quantum, impulse);
       },

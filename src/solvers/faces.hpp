@@ -11,6 +11,7 @@
 #include "kernels/coupling/body_state.hpp"
 #include "kernels/geometry/sdf_sampler.hpp"
 #include "kernels/mpm/state.hpp"
+#include "solvers/step_context.hpp"
 
 namespace splatsim {
 
@@ -54,10 +55,12 @@ struct ParticleFace {
   // boundary pressure to the face's impulse accumulator (kernels/sph/moving_boundary.hpp).
   BodyFace* moving_boundaries = nullptr;
   // Inner substeps: a solver that runs substeps of its own inside `project` (XPBD) calls each of
-  // these in every one of them, after its constraint sweeps and collisions and before its
-  // velocity update (v = dx / h), with (execution space, substep length h in s, its index from 0
-  // within the World substep). Couplers that must act at that rate (attachments) add one.
-  std::vector<std::function<void(const ExecSpace&, double, int)>> inner;
+  // these in every iteration of every one of them, after its constraint sweeps and before its
+  // walls and static colliders (which keep the last word), with (the World substep's context,
+  // substep length h in s, substep index from 0, iteration index from 0); its velocity update
+  // v = dx / h follows. Couplers that act on positions at that rate (position_projection) add one.
+  std::vector<std::function<void(const StepContext&, double, int, int)>> inner;
+  Kokkos::View<Real* [3], Device> x_prev;  // with `inner`: the positions at the inner substep's start, m
 };
 
 using BodyLinkState = coupling::BodyLinkState<Real>;

@@ -318,3 +318,79 @@ material = { density = 300 }
   EXPECT_EQ(j["skipped_launches"].get<long long>(), r.coupler().skipped());
   EXPECT_GT(j["skipped_launches"].get<long long>(), 0);
 }
+
+// A free 4 mm plate (thinner than two particle radii) thrown at 20 m/s at a cloth at rest: the
+// plate picks the cloth up and carries it along; no particle is left behind it. (Measured: the
+// same without the coupler's time-step limit, the contact zone being 10 mm thick and the plate
+// moving 6.7 mm per XPBD substep before XPBD's own limit sees the cloth move; at 40 m/s the plate
+// passes through the cloth with or without the limit: a known limit, stated in architecture.md.)
+TEST(CouplingRigidXpbd, FastPlateDoesNotTunnelThroughACloth) {
+  SceneRun r(R"(
+[simulation]
+duration = 0.1
+fps = 10
+max_dt = 3.333e-3
+gravity = [0, 0, 0]
+[domain]
+min = [-2, -1, -1]
+max = [4, 2, 2]
+[xpbd]
+substeps = 10
+[rigid]
+ground = false
+[[object]]
+name = "plate"
+solver = "rigid"
+shape = "box"
+center = [0.8, 0.5, 0.5]
+size = [0.004, 0.3, 0.3]
+velocity = [-20, 0, 0]
+material = { density = 5000 }
+)" + cloth("cloth", "[0.4, 0.5, 0.5]", "[0, 0.2, 0.2]", "[1, 11, 11]",
+           "density = 0.2\nstretch_compliance = 1e-7\nthickness = 0.003"));
+  r.world->advance_to(0.1);
+  V3 p;
+  M3 R;
+  r.rigid().link_pose(0, p, R);
+  int passed = 0;
+  for (const Vec3d& x : r.xpbd().positions()) passed += x[0] > p[0];
+  const ClothMoments c = cloth_moments(r.xpbd());
+  std::printf("plate at x = %.3f m; %d of 121 particles behind it; cloth velocity %.3f m/s in %ld substeps\n", p[0],
+              passed, c.P[0] / c.mass, long(r.world->steps()));
+  EXPECT_LT(p[0], 0.4) << "the plate reached the cloth";
+  EXPECT_EQ(passed, 0);
+  EXPECT_LT(c.P[0] / c.mass, -15) << "the cloth is carried along";
+}
+
+// An attachment naming a link the body lacks is a bad-input error at that key, listing the links.
+TEST(CouplingRigidXpbd, AttachmentToAMissingLinkIsASceneError) {
+  const std::string text = R"(
+[simulation]
+duration = 0.1
+[domain]
+min = [0, 0, 0]
+max = [1, 1, 1]
+[rigid]
+ground = false
+[coupling.position_projection]
+[[coupling.position_projection.attach]]
+object = "cloth"
+body = "box"
+link = "gripper"
+point = [0.5, 0.5, 0.8]
+[[object]]
+name = "box"
+solver = "rigid"
+shape = "box"
+center = [0.5, 0.5, 0.5]
+size = [0.1, 0.1, 0.1]
+material = { density = 300 }
+)" + cloth("cloth", "[0.5, 0.5, 0.8]", "[0.2, 0.2, 0]", "[5, 5, 1]");
+  try {
+    SceneRun r(text);
+    FAIL() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("link"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("freejoint"), std::string::npos) << e.what();
+  }
+}

@@ -45,6 +45,13 @@ PositionProjectionCoupler::PositionProjectionCoupler(const PositionProjectionSet
   for (int i = 0; i < n; ++i)
     if (hw(i) > 0) min_radius_ = std::min(min_radius_, double(hr(i)));
   resolve_attachments();
+  // Contacts and attachments act inside every XPBD substep (before XPBD's walls and colliders: a
+  // particle pressed between a body and the table stays on the table, the table carrying the
+  // body through it). Measured once per World substep,
+  // after XPBD's substeps, instead: the moves the cloth's constraints had not seen came back from
+  // its next substeps as velocities of move / h, a hanging or draped cloth rang ever faster and
+  // the time step collapsed (to 1e-5 s in scenes/cloth_ball_donut.toml).
+  part_.inner.push_back([this](const StepContext& ctx, double h, int s, int it) { inner(ctx, h, s, it); });
 }
 
 void PositionProjectionCoupler::resolve_attachments() {
@@ -129,70 +136,80 @@ void PositionProjectionCoupler::resolve_attachments() {
   Kokkos::deep_copy(att_particle_, hp);
   Kokkos::deep_copy(att_link_, hk);
   Kokkos::deep_copy(att_local_, hq);
-  // The attachments act inside every XPBD substep, like pins (once per World substep, after
-  // XPBD's substeps, the free attached particles would drift within them and be snapped back:
-  // measured, a hanging cloth then rings ever faster and the time step collapses).
-  part_.inner.push_back([this](const ExecSpace& exec, double h, int s) {
-    if (s == 0) {
-      before_ = linear_totals(bodies_);
-      pending_ = true;
-    }
-    const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
-    coupling::attach_particles(exec, att_particle_, att_link_, att_local_, part_.x, part_.mass, links, Real(h), s,
-                               bodies_.linear_quantum, bodies_.angular_quantum, bodies_.impulse);
-  });
 }
 
-void PositionProjectionCoupler::couple(const StepContext& ctx) {
-  ++substeps_;
-  const int n = static_cast<int>(part_.x.extent(0));
-  if (n == 0) return;
-  coupling::ProjectionParams<Real> p;
-  p.stiffness = Real(settings_.stiffness);
-  p.dt = Real(ctx.dt);
-  p.linear_quantum = bodies_.linear_quantum;
-  p.angular_quantum = bodies_.angular_quantum;
-  const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
+void PositionProjectionCoupler::broad_phase(const StepContext& ctx) {
+  hit_.clear();
+  hit_speed_.clear();
+  closing_.assign(2 * bodies_.shapes.size(), 0.0);
+  if (part_.x.extent(0) == 0) return;
   auto hl = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bodies_.links);
-  // The particles' reach over the substep: their box at its start grown by max_speed dt and
-  // their radius, plus a radius of slack for the speed gained within the substep.
+  // The particles' reach over the World substep: their box at its start grown by max_speed dt
+  // and their radius, plus a radius of slack for the speed gained within it.
   const Real reach = Real(double(part_.max_speed) * ctx.dt) + Real(2) * part_.max_radius;
-  std::vector<std::size_t> hit;
-  std::vector<double> speeds;
-  double body_speed = 0;
   for (std::size_t k = 0; k < bodies_.shapes.size(); ++k) {
     const BodyShape& s = bodies_.shapes[k];
     const double speed = s.link >= 0 ? shape_speed(s, hl(s.link)) : 0.0;
+    double gap = 0;  // largest separation of the two grown boxes along an axis
+    for (int a = 0; a < 3; ++a) {
+      const double grow = double(reach) + speed * ctx.dt;
+      gap = std::max({gap, double(s.lo[a]) - double(part_.hi[a]) - grow, double(part_.lo[a]) - double(s.hi[a]) - grow});
+    }
+    closing_[2 * k] = gap;
+    closing_[2 * k + 1] = double(part_.max_speed) + speed;
     if (!boxes_overlap(part_.lo, part_.hi, reach, s.lo, s.hi, Real(speed * ctx.dt))) {
       ++skipped_;
       continue;
     }
-    hit.push_back(k);
-    speeds.push_back(speed);
-    body_speed = std::max(body_speed, speed);
+    hit_.push_back(k);
+    hit_speed_.push_back(speed);
   }
-  const bool near = !hit.empty();
-  near_ = near;
-  if (!near && !pending_) return;
-  if (!pending_) before_ = linear_totals(bodies_);
-  pending_ = false;
-  long long moved = 0;
-  for (std::size_t h = 0; h < hit.size(); ++h) {
-    const BodyShape& s = bodies_.shapes[hit[h]];
-    const Real body_reach = Real(speeds[h] * ctx.dt);
+}
+
+void PositionProjectionCoupler::inner(const StepContext& ctx, double h, int s, int it) {
+  if (s == 0 && it == 0) {
+    broad_phase(ctx);
+    pending_ = !hit_.empty() || attached_ > 0;
+    if (pending_) before_ = linear_totals(bodies_);
+  }
+  inner_substeps_ = std::max(inner_substeps_, s + 1);
+  if (!pending_) return;
+  coupling::ProjectionParams<Real> p;
+  p.stiffness = Real(settings_.stiffness);
+  p.h = Real(h);
+  p.elapsed = Real(double(s + 1) * h);
+  p.linear_quantum = bodies_.linear_quantum;
+  p.angular_quantum = bodies_.angular_quantum;
+  const Kokkos::View<const BodyLinkState*, Device> links = bodies_.links;
+  const int n = static_cast<int>(part_.x.extent(0));
+  for (std::size_t j = 0; j < hit_.size(); ++j) {
+    const BodyShape& shape = bodies_.shapes[hit_[j]];
+    const Real body_reach = Real(hit_speed_[j] * ctx.dt);
     ++launches_;
     Real lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = s.lo[a] - body_reach - part_.max_radius;
-      hi[a] = s.hi[a] + body_reach + part_.max_radius;
+      lo[a] = shape.lo[a] - body_reach - part_.max_radius;
+      hi[a] = shape.hi[a] + body_reach + part_.max_radius;
     }
-    const double mu = settings_.friction >= 0 ? settings_.friction : s.friction >= 0 ? s.friction : default_friction_;
-    moved += coupling::project_particles(ctx.exec, n, part_.x, part_.v, part_.mass, part_.inv_mass, part_.radius,
-                                         skip_, s.sdf, lo, hi, links, s.link, Real(mu), p, bodies_.impulse);
+    const double mu =
+        settings_.friction >= 0 ? settings_.friction : shape.friction >= 0 ? shape.friction : default_friction_;
+    moved_step_ += coupling::project_particles(ctx.exec, n, part_.x, part_.x_prev, part_.mass, part_.inv_mass,
+                                               part_.radius, skip_, shape.sdf, lo, hi, links, shape.link, Real(mu), p,
+                                               bodies_.impulse);
   }
-  max_body_speed_ = body_speed;
-  moved_ += moved;
-  if (moved > 0) ++substeps_in_contact_;
+  if (attached_ > 0)
+    coupling::attach_particles(ctx.exec, att_particle_, att_link_, att_local_, part_.x, part_.mass, links, Real(h), s,
+                               bodies_.linear_quantum, bodies_.angular_quantum, bodies_.impulse);
+}
+
+void PositionProjectionCoupler::couple(const StepContext&) {
+  // The work happened inside XPBD's substeps (inner); here the World substep's totals.
+  ++substeps_;
+  if (!pending_) return;
+  pending_ = false;
+  moved_ += moved_step_;
+  if (moved_step_ > 0) ++substeps_in_contact_;
+  moved_step_ = 0;
   const std::vector<long long> after = linear_totals(bodies_);
   double mag2 = 0;
   for (int a = 0; a < 3; ++a) {
@@ -204,13 +221,18 @@ void PositionProjectionCoupler::couple(const StepContext& ctx) {
 }
 
 double PositionProjectionCoupler::stable_dt(double cfl) const {
-  // Near a body, a particle moves at most cfl x its radius relative to it per World substep, so
-  // it cannot pass through a body between two projections.
-  if (!near_) return std::numeric_limits<double>::infinity();
-  const double v = double(part_.max_speed) + max_body_speed_;
-  if (!(v > 0) || !std::isfinite(v) || !(min_radius_ > 0) || !std::isfinite(min_radius_))
-    return std::numeric_limits<double>::infinity();
-  return cfl * min_radius_ / v;
+  // A particle may close the gap to a body's box and then move at most cfl x its radius relative
+  // to the body per XPBD substep, so it cannot pass through a body between two projections (the
+  // gaps and closing speeds are those of the last substep's broad phase). XPBD bounds the
+  // particles' own motion so; this adds the bodies'.
+  double dt = std::numeric_limits<double>::infinity();
+  if (!(min_radius_ > 0) || !std::isfinite(min_radius_)) return dt;
+  const double allowed = cfl * min_radius_ * double(std::max(inner_substeps_, 1));
+  for (std::size_t k = 0; 2 * k + 1 < closing_.size(); ++k) {
+    const double v = closing_[2 * k + 1];
+    if (v > 0 && std::isfinite(v)) dt = std::min(dt, (closing_[2 * k] + allowed) / v);
+  }
+  return dt;
 }
 
 nlohmann::json PositionProjectionCoupler::counters() const {

@@ -1,15 +1,15 @@
 #pragma once
 // Rigid <-> XPBD two-way coupling by position projection (SPEC section 6, item 2; device code in
 // kernels/coupling/position_projection.hpp), and attachments of XPBD particles to rigid links.
-// Runs in CouplingSlot::AfterProject, once per World substep, after XPBD's own substeps: every
-// body shape pushes the free particles within their radius out of it (with optional Coulomb
-// friction). Attached particles are set onto their link inside every XPBD substep (a hook in
-// ParticleFace::inner). Each particle's momentum change goes to its link through the body
-// face's fixed-point accumulator, applied in the rigid finish.
+// Works inside every XPBD substep (a hook in ParticleFace::inner, after XPBD's constraint sweeps,
+// before its walls and colliders and its velocity update): every body shape pushes the free particles within their
+// radius out of it (with optional Coulomb friction), attached particles are set onto their link;
+// each move's momentum goes to its link through the body face's fixed-point accumulator, applied
+// in the rigid finish. Its slot, AfterProject, only closes the World substep's totals.
 // Broad phase: a (shape, particle set) pair whose boxes, grown by the substep's reach, do not
-// overlap launches nothing (counted as skipped). stable_dt keeps a particle near a body from
-// moving more than cfl x its radius relative to it per World substep (no tunnelling through
-// a body between two projections).
+// overlap launches nothing (counted as skipped). stable_dt lets a particle close the gap to a
+// body's box and then move at most cfl x its radius relative to the body per XPBD substep (no
+// tunnelling through a body between two projections).
 #include <string>
 #include <vector>
 
@@ -65,9 +65,14 @@ class PositionProjectionCoupler final : public Coupler {
   std::size_t attached_ = 0;
   double min_radius_ = 0;  // m, of the free particles
   std::vector<long long> before_;  // the accumulator's linear totals before this substep's impulses
-  bool pending_ = false;           // before_ was taken by the attachments in this World substep
-  bool near_ = false;  // some pair overlapped in the last substep (stable_dt applies)
-  double max_body_speed_ = 0;  // m/s, largest point speed over the shapes' boxes, last substep
+  bool pending_ = false;           // this World substep has work (a shape in reach, or attachments)
+  std::vector<std::size_t> hit_;   // shapes in reach this World substep
+  std::vector<double> hit_speed_;  // their largest point speed, m/s
+  long long moved_step_ = 0;
+  int inner_substeps_ = 0;         // XPBD substeps per World substep (seen)
+  void broad_phase(const StepContext& ctx);
+  void inner(const StepContext& ctx, double h, int s, int it);  // XPBD substep s (length h), iteration it
+  std::vector<double> closing_;  // per shape, last substep: box gap (m) and closing speed (m/s), for stable_dt
   long long substeps_ = 0, substeps_in_contact_ = 0, moved_ = 0, launches_ = 0, skipped_ = 0;
   double total_impulse_[3] = {0, 0, 0};
   double impulse_magnitude_ = 0;

@@ -120,6 +120,7 @@ void XpbdSolver::setup(XpbdModel model) {
   Kokkos::deep_copy(particles_.w, hw);
   Kokkos::deep_copy(particles_.radius, hr);
   face_.x = particles_.x;
+  face_.x_prev = particles_.x_prev;
   face_.v = particles_.v;
   face_.inv_mass = particles_.w;
   face_.radius = particles_.radius;
@@ -327,6 +328,7 @@ void XpbdSolver::project(const StepContext& ctx) {
       sweep(exec, inv_h2, it == 0);
       if (self_flag_.extent(0) > 0) self_collision(exec);
       if (fluid_flag_.extent(0) > 0) pbf_step(exec);
+      for (const auto& hook : face_.inner) hook(ctx, double(h), s, it);  // couplers (position_projection)
       xpbd::collide_walls(exec, particles_, lo_, hi_, wall_response_, wall_friction_);
       for (const MpmCollider& col : colliders_) {
         const int response = col.wall == mpm::kWallSticky ? xpbd::kSticky
@@ -335,7 +337,6 @@ void XpbdSolver::project(const StepContext& ctx) {
         xpbd::collide_sdf(exec, particles_, col.sdf, response, col.friction);
       }
     }
-    for (const auto& hook : face_.inner) hook(exec, double(h), s);  // couplers' attachments
     max_v2 = std::max(max_v2, xpbd::update_velocity(exec, particles_, h, Real(settings_.damping)));
     if (fluid_flag_.extent(0) > 0) pbf_viscosity(exec);
   }
