@@ -35,6 +35,7 @@ TEST(ShippedScenes, ParseLoadAndPlan) {
                            "arm_sweep.toml: rigid ", "donut_toss.toml: rigid ",
                            "sand_onto_donut.toml: mpm ", "snowball_and_metal_bar.toml: mpm ",
                            "cloth_over_dome.toml: xpbd ", "dam_break_pillar.toml: sph ",
+                           "water_over_arm.toml: rigid sph ",
                            "jelly_into_water.toml: mpm sph ", "sand_on_bunny.toml: mpm xpbd "})
     EXPECT_TRUE(seen.count(want)) << want;
 }

@@ -27,7 +27,9 @@ std::vector<long long> linear_totals(const BodyFace& f) {
 SdfImpulseSphCoupler::SdfImpulseSphCoupler(const SdfImpulseSettings& s, double default_friction,
                                            ParticleFace& particles, BodyFace& bodies)
     : particles_(particles), bodies_(bodies), default_friction_(default_friction) {
-  // Default softness: a quarter of the particle spacing 2r (as sdf_impulse takes a quarter cell).
+  // Default softness: a quarter of the particle radius. At a resting particle's distance r from a
+  // body w is 2 %, so the impulses act on particles pressed closer and the pressure carries resting
+  // loads (at r/2 the impulses took 9 % of a floating box's weight and held it 0.6 mm higher).
   const double eps = s.softness > 0 ? s.softness : 0.25 * double(particles.max_radius);
   params_.softness = Real(eps);
   params_.band = Real(kBandInSoftness * eps);

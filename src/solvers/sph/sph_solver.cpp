@@ -21,6 +21,9 @@ namespace splatsim {
 namespace {
 constexpr int kTableSamples = 257;
 constexpr int kMinNeighboursDivergence = 20;  // SPlisHSPlasH's particle-deficiency rule (3-D)
+// A particle without fluid neighbours is not warm-started: its DFSPH factor is the walls' alone
+// (dfsph.hpp, warm_start_where_compressed).
+constexpr int kMinNeighboursWarmStart = 1;
 constexpr double kDensityBlowUp = 1.5;
 // The neighbour walk's cells are h / kNeighbourReach wide and it visits (2 kNeighbourReach + 1)^3
 // of them: 2 (125 cells of h/2) takes 42 % fewer candidates than 1 (27 cells of h).
@@ -323,7 +326,7 @@ void SphSolver::divergence_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: half of last substep's divergence pressure, where the fluid is compressing.
   sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence);
-  sph::warm_start_where_compressed(exec, p_, p_.pi_v, Real(0.5), kMinNeighboursDivergence);
+  sph::warm_start_where_compressed(exec, p_, p_.pi_v, Real(0.5), kMinNeighboursWarmStart);
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi_v);
   double err = sph::density_error(exec, p_, kernel_, dt, 0, kMinNeighboursDivergence) * ctx.dt;
   int it = 0;
@@ -343,7 +346,7 @@ void SphSolver::density_solve(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   // Warm start: last substep's pressure, kept where the predicted density is above rest.
   sph::density_error(exec, p_, kernel_, dt, 1, 0);
-  sph::warm_start_where_compressed(exec, p_, p_.pi, Real(1), kMinNeighboursDivergence);
+  sph::warm_start_where_compressed(exec, p_, p_.pi, Real(1), kMinNeighboursWarmStart);
   sph::apply_pressure(exec, p_, kernel_, dt, Real(1), p_.pi);
   double err = sph::density_error(exec, p_, kernel_, dt, 1, 0);
   int it = 0;
