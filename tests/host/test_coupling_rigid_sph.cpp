@@ -126,8 +126,8 @@ std::string tank_with_box(double density, double bottom, double duration, bool g
 // Archimedes: a box of density 500 floats in water of density 1000 with half its height under
 // the surface. It starts at that draft; what holds it there is the fluid's pressure on it (the
 // moving boundary's reaction), so a missing or mis-scaled pressure coupling makes it sink or rise.
-// Measured at r = 5 mm (the draft 6 r): -12.7 % against the surface particles' level, -7.5 %
-// against the level of the water's volume (the box rides 2-4 mm, about half r, high): the SPH
+// Measured at r = 5 mm (the draft 6 r): -13.0 % against the surface particles' level, -8.6 %
+// against the level of the water's volume (the box rides 2.6-3.9 mm, about 0.5-0.8 r, high): the SPH
 // boundary's pressure on a body acts as if the body were thicker on its wetted faces, an error of
 // the kernel-smoothed boundary, not of the exchange (the pressure impulse carries the weight,
 // checked below). The 3 % the issue asks for is not met at this resolution; the bounds here are
