@@ -23,10 +23,9 @@
 using namespace splatsim;
 
 namespace {
-int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quiet) {
+int cmd_run(const std::string& scene_path, const std::string& out_dir, bool quiet, RunOptions opt) {
   const Scene scene = load_scene(scene_path);
   set_sdf_bake_progress(quiet ? nullptr : &std::cerr);  // first runs bake collision SDFs for seconds
-  RunOptions opt;
   opt.out_dir = out_dir;
   opt.progress = quiet ? nullptr : &std::cout;
   const RunResult r = run_scene(scene, opt);
@@ -106,6 +105,10 @@ int main(int argc, char** argv) {
   run->add_option("scene", scene_path, "Scene file (.toml)")->required();
   run->add_option("--out", out_dir, "Output directory (default: the scene's output.dir, else out/<scene name>)");
   run->add_flag("--quiet", quiet, "No progress lines");
+  RunOptions run_opt;
+  run->add_flag("--overwrite", run_opt.overwrite, "Replace the run the output folder holds (its frames, state, checkpoint, summary)");
+  run->add_flag("--resume", run_opt.resume, "Continue the run in the output folder from its last checkpoint");
+  run->add_flag("--resume-anyway", run_opt.resume_anyway, "With --resume: even if the scene or an asset changed since");
 
   CLI::App* plan = app.add_subcommand("plan", "Print which solvers, couplers and effects a scene needs");
   plan->add_option("scene", scene_path, "Scene file (.toml)")->required();
@@ -148,7 +151,11 @@ int main(int argc, char** argv) {
   setenv("OMP_PROC_BIND", "false", 0);
   Kokkos::ScopeGuard kokkos(argc, argv);
   try {
-    if (*run) return cmd_run(scene_path, out_dir, quiet);
+    if (*run) {
+      if (run_opt.resume && run_opt.overwrite) throw InputError("--resume and --overwrite exclude each other");
+      if (run_opt.resume_anyway) run_opt.resume = true;
+      return cmd_run(scene_path, out_dir, quiet, run_opt);
+    }
     if (*plan) return cmd_plan(scene_path, json);
     if (*info) return cmd_info(file, json);
     if (*view) {
@@ -178,6 +185,9 @@ int main(int argc, char** argv) {
   } catch (const NumericalError& e) {
     std::cerr << "splatsim: " << e.what() << "\n";
     return kExitNumerical;
+  } catch (const Interrupted& e) {
+    std::cerr << "splatsim: interrupted: " << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::cerr << "splatsim: internal error: " << e.what() << "\n";
     return 1;

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "world/checkpoint.hpp"
 #include "solvers/step_context.hpp"
 
 namespace splatsim {
@@ -23,6 +24,10 @@ class Coupler {
   virtual double stable_dt(double cfl) const = 0;
   // Totals since the start, for summary.json (e.g. nodes touched, impulse exchanged).
   virtual nlohmann::json counters() const = 0;
+  // State a resumed run needs (world/checkpoint.hpp; the same call saves and loads): its counters,
+  // and anything the next substep reads. A coupler that keeps nothing between substeps but its
+  // counters may leave it out (its counters then restart at a resume).
+  virtual void checkpoint(Checkpoint&) {}
 };
 
 }  // namespace splatsim

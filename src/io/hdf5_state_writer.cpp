@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -348,6 +349,29 @@ void Hdf5StateWriter::write_xdmf() const {
     }
   }
   commit(tmp, final_path);
+}
+
+std::string Hdf5StateWriter::index() const {
+  std::ostringstream o;
+  o << std::setprecision(17);
+  for (const WrittenFrame& f : frames_) {
+    o << f.frame << ' ' << f.time << ' ' << f.objects.size();
+    for (const WrittenObject& ob : f.objects) o << ' ' << ob.name << ' ' << ob.count;
+    o << '\n';
+  }
+  return o.str();
+}
+
+void Hdf5StateWriter::restore_index(const std::string& text) {
+  frames_.clear();
+  std::istringstream in(text);
+  WrittenFrame f;
+  std::size_t n = 0;
+  while (in >> f.frame >> f.time >> n) {
+    f.objects.assign(n, WrittenObject{});
+    for (WrittenObject& ob : f.objects) in >> ob.name >> ob.count;
+    frames_.push_back(f);
+  }
 }
 
 }  // namespace splatsim

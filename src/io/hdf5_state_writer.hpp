@@ -42,6 +42,10 @@ class Hdf5StateWriter {
   const std::string& out_dir() const { return out_dir_; }
   // "state/frame_%05d.h5" relative to out_dir.
   static std::string frame_file_name(int frame);
+  // The XDMF index of the frames written so far, as text, and its restoration: a resumed run
+  // continues the index of the run it resumes (world/checkpoint.hpp).
+  std::string index() const;
+  void restore_index(const std::string& text);
 
  private:
   struct WrittenObject {

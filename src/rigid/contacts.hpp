@@ -41,6 +41,10 @@
 #include "rigid/dynamics.hpp"
 #include "rigid/integrator.hpp"
 
+namespace splatsim {
+class Checkpoint;  // world/checkpoint.hpp
+}
+
 namespace splatsim::rigid {
 
 struct ContactParams {
@@ -120,6 +124,9 @@ class ContactStepper {
 
   // One step; throws InputError on wrong sizes; false if M was not positive definite.
   bool step(std::vector<double>& qpos, std::vector<double>& qvel);
+  // The warm start the next step reads (last step's contacts, limits and their impulses), for
+  // resuming a run (world/checkpoint.hpp; saves or loads). contacts_checkpoint.cpp.
+  void checkpoint(splatsim::Checkpoint& c);
   const std::vector<Contact>& contacts() const { return contacts_; }
   const std::vector<JointLimit>& limits() const { return limits_; }
   int last_iterations() const { return iterations_; }

@@ -64,7 +64,7 @@ void parse_domain(const Table& t, Domain& d) {
 }
 
 void parse_output(const Table& t, OutputSpec& o) {
-  t.allow_only({"dir", "ply", "hdf5", "every"});
+  t.allow_only({"dir", "ply", "hdf5", "every", "checkpoint_every"});
   o.dir = t.string("dir").value_or(o.dir);
   o.ply = t.boolean("ply").value_or(o.ply);
   o.hdf5 = t.boolean("hdf5").value_or(o.hdf5);
@@ -72,6 +72,10 @@ void parse_output(const Table& t, OutputSpec& o) {
   t.check(every >= 1 && every <= std::numeric_limits<int>::max(), "every",
           "must be an integer >= 1, got " + std::to_string(every));
   o.every = static_cast<int>(every);
+  const std::int64_t ck = t.integer("checkpoint_every").value_or(o.checkpoint_every);
+  t.check(ck >= 0 && ck <= std::numeric_limits<int>::max(), "checkpoint_every",
+          "must be an integer >= 0 (0: no checkpoints), got " + std::to_string(ck));
+  o.checkpoint_every = static_cast<int>(ck);
 }
 
 void parse_background_collider(const Table& t, const Scene& s, BackgroundColliderSpec& c) {

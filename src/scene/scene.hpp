@@ -124,6 +124,7 @@ struct OutputSpec {
   bool ply = true;                // 3DGS .ply per frame
   bool hdf5 = true;               // HDF5 state per frame + XDMF index
   int every = 1;                  // write every n-th frame
+  int checkpoint_every = 1;       // frames between checkpoints for --resume (0: none)
 };
 
 // A static boundary for MPM: its signed distance field acts on grid nodes like a domain wall.

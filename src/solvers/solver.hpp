@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "world/checkpoint.hpp"
 #include "io/gaussian_cloud.hpp"
 #include "io/state_frame.hpp"
 #include "solvers/step_context.hpp"
@@ -59,6 +60,15 @@ class Solver {
   virtual void append_state(StateFrame& frame) const = 0;
   virtual void append_gaussians(GaussianCloud& cloud) const = 0;
   virtual EnergyBudget energy() const = 0;
+  // Lists every piece of state the next substep reads (world/checkpoint.hpp): the same call saves
+  // and loads, and a resumed run continues bit for bit. A solver without it cannot be
+  // checkpointed (the default throws CheckpointError naming it; runs then write no checkpoints).
+  virtual void checkpoint(Checkpoint&) {
+    throw CheckpointError("the " + name() + " solver cannot be checkpointed yet");
+  }
+  // Files the solver's objects were built from besides the scene's splat and shape files (e.g.
+  // robot files): a resume checks that none changed.
+  virtual std::vector<std::string> asset_files() const { return {}; }
   // Things the user should know (printed as warnings before the run), e.g. skipped file elements.
   virtual std::vector<std::string> warnings() const { return {}; }
   // What the run summary reports for this solver (name, value), e.g. solver iterations.

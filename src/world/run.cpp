@@ -1,6 +1,9 @@
 #include "world/run.hpp"
 
 #include <chrono>
+#include <csignal>
+#include <cstdint>
+#include <fstream>
 #include <cmath>
 #include <algorithm>
 #include <cstdio>
@@ -13,6 +16,7 @@
 
 #include "backends/exec_space.hpp"
 #include "io/atomic_file.hpp"
+#include "world/checkpoint.hpp"
 #include "io/hdf5_state_writer.hpp"
 #include "io/ply_gaussians.hpp"
 #include "common/errors.hpp"
@@ -35,6 +39,63 @@ std::string frame_name(int frame, const char* ext) {
   std::snprintf(buf, sizeof buf, "frame_%05d%s", frame, ext);
   return buf;
 }
+
+// FNV-1a of a file's bytes, in hex ("missing" when it cannot be read).
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "missing";
+  std::uint64_t h = 1469598103934665603ull;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    for (std::streamsize i = 0; i < in.gcount(); ++i) h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
+    if (!in) break;
+  }
+  std::ostringstream o;
+  o << std::hex << std::setw(16) << std::setfill('0') << h;
+  return o.str();
+}
+
+// Every input a resumed run must find unchanged, one "hash path" line each: the scene file, the
+// splat, the mesh shapes of objects and colliders, and what the solvers were built from.
+std::string input_hashes(const Scene& scene, const World& world) {
+  std::vector<std::string> files{scene.path};
+  if (!scene.splat.file.empty()) files.push_back(scene.splat.file);
+  for (const ObjectSpec& o : scene.objects)
+    if (o.shape.kind == ShapeKind::Mesh && !o.shape.file.empty()) files.push_back(o.shape.file);
+  for (const ColliderSpec& c : scene.colliders)
+    if (c.shape.kind == ShapeKind::Mesh) files.push_back(c.shape.file);
+  for (const auto& s : world.solvers())
+    for (const std::string& f : s->asset_files()) files.push_back(f);
+  std::string out;
+  for (const std::string& f : files) out += file_hash(f) + " " + f + "\n";
+  return out;
+}
+
+// What a run writes into its folder (other files there are the user's and stay).
+const char* const kRunOutputs[] = {"summary.json", "ply", "state", "state.xdmf", "checkpoint", "preview", "index.html"};
+
+bool holds_a_run(const fs::path& out) {
+  for (const char* name : {"summary.json", "ply", "state", "checkpoint"})
+    if (fs::exists(out / name)) return true;
+  return false;
+}
+
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
+
+// SIGINT and SIGTERM set g_signal while a run is in progress (the previous handlers come back after).
+struct StopSignals {
+  void (*old_int)(int), (*old_term)(int);
+  StopSignals() {
+    g_signal = 0;
+    old_int = std::signal(SIGINT, on_stop_signal);
+    old_term = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
 
 nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan& plan, const World& world, const RunResult& r,
                             const std::string& status, const std::string& error) {
@@ -101,10 +162,54 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   r.out_dir = options.out_dir.empty() ? default_out_dir(scene) : options.out_dir;
   r.particles = world.particle_count();
   const fs::path out(r.out_dir);
+  const fs::path checkpoint_file = out / "checkpoint" / "latest.ckpt";
+  const std::string inputs = input_hashes(scene, world);
+  int start_frame = 0;
+  std::string state_index;
+  if (options.resume) {
+    // Continue the run in `out` from its last checkpoint; any mismatch is bad input (exit 2).
+    try {
+      Checkpoint c = Checkpoint::load(checkpoint_file.string());
+      std::string saved_inputs;
+      {
+        auto run_scope = c.scope("run");
+        c.value("inputs", saved_inputs);
+        c.value("frame", start_frame);
+        c.value("frames_written", r.frames_written);
+        c.value("state_index", state_index);
+      }
+      if (saved_inputs != inputs && !options.resume_anyway)
+        throw InputError(r.out_dir + ": cannot resume: the scene or an asset changed since the checkpoint (saved:\n" +
+                         saved_inputs + "now:\n" + inputs + "); --resume-anyway resumes regardless");
+      if (start_frame > frames)
+        throw InputError(r.out_dir + ": cannot resume: the checkpoint is at frame " + std::to_string(start_frame) +
+                         ", beyond this scene's " + std::to_string(frames) + " frames");
+      world.checkpoint(c);
+    } catch (const CheckpointError& e) {
+      throw InputError(r.out_dir + ": cannot resume: " + e.what());
+    }
+  } else if (holds_a_run(out)) {
+    if (!options.overwrite)
+      throw InputError(r.out_dir + ": the output folder holds another run (summary.json, ply/, state/ or checkpoint/); "
+                       "--overwrite replaces it, --resume continues it");
+    for (const char* name : kRunOutputs) fs::remove_all(out / name);
+  }
+  // Checkpoints need every solver to list its state; say once when one cannot.
+  bool checkpoints = scene.output.checkpoint_every > 0;
+  if (checkpoints) {
+    Checkpoint probe = Checkpoint::for_saving();
+    try {
+      world.checkpoint(probe);
+    } catch (const CheckpointError& e) {
+      checkpoints = false;
+      if (options.progress) *options.progress << "splatsim: warning: no checkpoints (--resume impossible): " << e.what() << "\n";
+    }
+  }
   fs::create_directories(out);
   if (scene.output.ply) fs::create_directories(out / "ply");
   std::unique_ptr<Hdf5StateWriter> h5;
   if (scene.output.hdf5) h5 = std::make_unique<Hdf5StateWriter>(r.out_dir);
+  if (h5 && options.resume) h5->restore_index(state_index);
 
   // The splat's Gaussians that no object took: the static background.
   GaussianCloud background;
@@ -134,6 +239,24 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     ++r.frames_written;
   };
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto write_summary = [&](const std::string& status, const std::string& error) {
+    r.substeps = world.steps();
+    r.wall_seconds = elapsed();
+    write_file_atomic((out / "summary.json").string(), summary_json(scene, assets, plan, world, r, status, error).dump(2) + "\n");
+  };
+  // After frame f: everything a resume needs, written atomically (then summary.json, "running").
+  auto save_checkpoint = [&](int f) {
+    fs::create_directories(checkpoint_file.parent_path());
+    Checkpoint c = Checkpoint::for_saving();
+    world.checkpoint(c);
+    auto run_scope = c.scope("run");
+    std::string in = inputs, index = h5 ? h5->index() : std::string();
+    c.value("inputs", in);
+    c.value("frame", f);
+    c.value("frames_written", r.frames_written);
+    c.value("state_index", index);
+    c.save(checkpoint_file.string());
+  };
 
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   for (const std::string& w : plan.warnings) std::cerr << "splatsim: warning: " << w << "\n";
@@ -143,9 +266,14 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     *options.progress << "splatsim: " << scene.path << ": " << r.particles << " particles, " << frames
                       << " frames, backend " << exec_space_name() << "\n";
   const auto loop_start = std::chrono::steady_clock::now();
+  StopSignals stop_signals;
   try {
-    write_frame(0);
-    for (int f = 1; f <= frames; ++f) {
+    if (!options.resume) {
+      write_frame(0);
+      if (checkpoints) save_checkpoint(0);
+    }
+    write_summary("running", "");
+    for (int f = start_frame + 1; f <= frames; ++f) {
       const long long steps_before = world.steps();
       const auto frame_start = std::chrono::steady_clock::now();
       auto last_line = std::chrono::steady_clock::now();
@@ -162,6 +290,18 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
       });
       write_frame(f);
       r.substeps = world.steps();
+      const bool stop = g_signal != 0;
+      if (checkpoints && (f % scene.output.checkpoint_every == 0 || f == frames || stop)) {
+        save_checkpoint(f);
+        write_summary("running", "");
+      }
+      if (stop) {
+        const int sig = g_signal;
+        const std::string why = std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " + std::to_string(f) +
+                                (checkpoints ? ": checkpoint written, `splatsim run --resume` continues" : "");
+        write_summary("interrupted", why);
+        throw Interrupted(sig, why);
+      }
       if (options.progress) {
         const double frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_start).count();
         const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
@@ -176,15 +316,10 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
       }
     }
   } catch (const NumericalError& e) {
-    r.substeps = world.steps();
-    r.wall_seconds = elapsed();
-    write_file_atomic((out / "summary.json").string(),
-                      summary_json(scene, assets, plan, world, r, "numerical_failure", e.what()).dump(2) + "\n");
+    write_summary("numerical_failure", e.what());
     throw;
   }
-  r.substeps = world.steps();
-  r.wall_seconds = elapsed();
-  write_file_atomic((out / "summary.json").string(), summary_json(scene, assets, plan, world, r, "ok", "").dump(2) + "\n");
+  write_summary("ok", "");
   return r;
 }
 

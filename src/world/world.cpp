@@ -95,6 +95,22 @@ double World::substep(double dt_limit) {
   return ctx.dt;
 }
 
+void World::checkpoint(Checkpoint& c) {
+  c.value("time", time_);
+  c.value("steps", steps_);
+  c.value("last_dt", last_dt_);
+  c.vector("solver_seconds", solver_seconds_);
+  c.vector("coupler_seconds", coupler_seconds_);
+  for (const auto& s : solvers_) {
+    auto scope = c.scope("solver." + s->name());
+    s->checkpoint(c);
+  }
+  for (std::size_t i = 0; i < couplers_.size(); ++i) {
+    auto scope = c.scope("coupler." + std::to_string(i) + "." + couplers_[i].plan.mechanism);
+    couplers_[i].coupler->checkpoint(c);
+  }
+}
+
 void World::advance_to(double t_end, const std::function<void()>& tick) {
   // Land exactly on t_end: never overshoot, and do not leave a sliver smaller than 1e-9 of a frame.
   while (t_end - time_ > 1e-12 * std::max(1.0, t_end)) {

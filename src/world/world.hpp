@@ -48,6 +48,9 @@ class World {
   const std::vector<double>& solver_seconds() const { return solver_seconds_; }
   const std::vector<double>& coupler_seconds() const { return coupler_seconds_; }
 
+  // The clock, every solver's and coupler's state (world/checkpoint.hpp): saves or loads. Throws
+  // CheckpointError when a planned solver cannot be checkpointed.
+  void checkpoint(Checkpoint& c);
   StateFrame state(int frame) const;
   GaussianCloud gaussians() const;  // every moving Gaussian the solvers export
   EnergyBudget energy() const;

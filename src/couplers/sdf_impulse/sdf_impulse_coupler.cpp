@@ -107,6 +107,16 @@ double SdfImpulseCoupler::stable_dt(double cfl) const {
   return cfl * double(grid_.geom.dx) / vmax;
 }
 
+void SdfImpulseCoupler::checkpoint(Checkpoint& c) {
+  c.value("substeps", substeps_);
+  c.value("nodes_touched", nodes_touched_);
+  c.value("substeps_in_contact", substeps_in_contact_);
+  c.value("launches", launches_);
+  c.value("launches_skipped", launches_skipped_);
+  c.value("total_impulse", total_impulse_);
+  c.value("impulse_magnitude", impulse_magnitude_);
+}
+
 nlohmann::json SdfImpulseCoupler::counters() const {
   return {{"substeps", substeps_},
           {"substeps_in_contact", substeps_in_contact_},

@@ -26,6 +26,7 @@ class SdfImpulseCoupler final : public Coupler {
   void couple(const StepContext& ctx) override;
   double stable_dt(double cfl) const override;
   nlohmann::json counters() const override;
+  void checkpoint(Checkpoint& c) override;  // its counters (it keeps no other state between substeps)
 
   // Linear impulse given to the bodies since the start (sum of -dP over nodes), N s.
   const double* total_impulse() const { return total_impulse_; }

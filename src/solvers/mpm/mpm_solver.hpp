@@ -49,6 +49,7 @@ class MpmSolver final : public Solver {
   void finish(const StepContext& ctx) override;   // G2P, deformation update, clamp
   void check(const StepContext& ctx) const override;
   GridFace* grid_face() override { return &face_; }
+  void checkpoint(Checkpoint& c) override;  // mpm_checkpoint.cpp
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;

@@ -83,7 +83,11 @@ RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup se
       qvel_(std::move(setup.qvel)),
       dt_cap_(rigid_settings(scene).dt),
       q_checked_(qpos_) {  // check() bounds each substep's change from the start
-  for (const RigidObjectInit& o : objects_) object_names_.push_back(o.range.name);
+  for (const RigidObjectInit& o : objects_) {
+    object_names_.push_back(o.range.name);
+    const std::string& robot = rigid_spec(scene.objects[static_cast<std::size_t>(o.scene_index)]).robot;
+    if (!robot.empty()) robot_files_.push_back(robot);
+  }
   stepper_ = std::make_unique<rigid::ContactStepper>(model_, contact_params(rigid_settings(scene)));
   stepper_->integrator = integrator_of(rigid_settings(scene).integrator);
   stepper_->pd = std::move(setup.pd);

@@ -34,6 +34,8 @@ class RigidSolver final : public Solver {
   void finish(const StepContext& ctx) override;   // the step, with the couplers' wrenches
   void check(const StepContext& ctx) const override;
   BodyFace* body_face() override { return &face_; }
+  void checkpoint(Checkpoint& c) override;  // rigid_checkpoint.cpp
+  std::vector<std::string> asset_files() const override { return robot_files_; }
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;  // bodies made of splat Gaussians
   EnergyBudget energy() const override;
@@ -60,6 +62,7 @@ class RigidSolver final : public Solver {
   rigid::ArticulationModel model_;
   std::vector<RigidObjectInit> objects_;
   std::vector<std::string> object_names_;
+  std::vector<std::string> robot_files_;  // the URDF/MJCF files of its robots
   std::vector<std::string> warnings_;
   std::unique_ptr<rigid::ContactStepper> stepper_;
   std::vector<double> qpos_, qvel_;
