@@ -75,10 +75,11 @@ std::string slurp(const fs::path& p) {
 
 struct Dir {
   fs::path path;
-  explicit Dir(const std::string& name) : path(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+  explicit Dir(const std::string& name, const char* scene = kScene)
+      : path(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
     fs::remove_all(path);
     fs::create_directories(path);
-    std::ofstream(path / "scene.toml") << kScene;
+    std::ofstream(path / "scene.toml") << scene;
   }
   ~Dir() { fs::remove_all(path); }
 };
@@ -126,7 +127,7 @@ std::vector<double> state_data(const fs::path& file) {
   std::vector<double> out;
   const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) return out;
-  for (const char* obj : {"jelly", "ball", "crate"})
+  for (const char* obj : {"jelly", "ball", "crate", "water", "cloth"})
     for (const char* field : {"x", "v"}) {
       const std::string path = std::string("/objects/") + obj + "/" + field;
       if (H5Lexists(f, ("/objects/" + std::string(obj)).c_str(), H5P_DEFAULT) <= 0) continue;
@@ -144,9 +145,9 @@ std::vector<double> state_data(const fs::path& file) {
   return out;
 }
 
-// Frames 0..15 of two runs are identical: PLY bytes and HDF5 data.
-void expect_same_frames(const fs::path& a, const fs::path& b) {
-  for (int f = 0; f <= 15; ++f) {
+// Frames 0..last of two runs are identical: PLY bytes and HDF5 data.
+void expect_same_frames(const fs::path& a, const fs::path& b, int last = 15) {
+  for (int f = 0; f <= last; ++f) {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05d", f);
     const std::string pa = slurp(a / "ply" / (std::string(name) + ".ply")), pb = slurp(b / "ply" / (std::string(name) + ".ply"));
@@ -214,3 +215,59 @@ TEST(CheckpointResume, FolderHoldingARunNeedsOverwrite) {
   Dir empty("splatsim_ckpt_none");
   EXPECT_EQ(run(empty, "--resume"), 2);
 }
+
+namespace {
+// An SPH block breaking and an XPBD cloth falling onto a sphere collider (two solvers, no coupler).
+const char* kFluidAndCloth = R"(
+[simulation]
+duration = 0.3
+fps = 30
+max_dt = 1e-3
+cfl = 0.25
+gravity = [0, 0, -9.81]
+[domain]
+min = [0, 0, 0]
+max = [0.4, 0.2, 0.3]
+boundary = "slip"
+[sph]
+particle_radius = 0.01
+[[collider]]
+name = "ball"
+shape = "sphere"
+center = [0.3, 0.1, 0.05]
+radius = 0.05
+[[object]]
+name = "water"
+solver = "sph"
+shape = "box"
+center = [0.06, 0.1, 0.08]
+size = [0.12, 0.2, 0.16]
+[object.material]
+density = 1000
+viscosity = 1e-3
+[[object]]
+name = "cloth"
+solver = "xpbd"
+shape = "grid"
+center = [0.3, 0.1, 0.15]
+size = [0.16, 0.16, 0]
+resolution = [17, 17, 1]
+density = 0.15
+stretch_compliance = 1e-7
+bending_compliance = 0.05
+thickness = 0.003
+)";
+}  // namespace
+
+TEST(CheckpointResume, SphAndXpbdResumeBitIdentically) {
+  Dir straight("splatsim_ckpt_fluid", kFluidAndCloth), stopped("splatsim_ckpt_fluid_term", kFluidAndCloth);
+  ASSERT_EQ(run(straight), 0) << slurp(straight.path / "log.txt");
+  const pid_t pid = start(stopped, "");
+  const bool caught = interrupt_after(stopped, pid, 3, SIGTERM);
+  const int code = wait_exit(pid);
+  if (caught) EXPECT_EQ(code, 128 + SIGTERM) << slurp(stopped.path / "log.txt");
+  ASSERT_EQ(run(stopped, "--resume"), 0) << slurp(stopped.path / "log.txt");
+  expect_same_frames(straight.path / "out", stopped.path / "out", 9);
+  if (!caught) GTEST_SKIP() << "the run finished before it could be stopped mid-way";
+}
+

@@ -63,6 +63,7 @@ class SphSolver final : public Solver {
   void finish(const StepContext& ctx) override;
   void check(const StepContext& ctx) const override;
   ParticleFace* particle_face() override { return &face_; }
+  void checkpoint(Checkpoint& c) override;  // sph_checkpoint.cpp
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;

@@ -50,6 +50,7 @@ class XpbdSolver final : public Solver {
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;
   ParticleFace* particle_face() override { return &face_; }
+  void checkpoint(Checkpoint& c) override;  // xpbd_checkpoint.cpp
 
   const Particles& particles() const { return particles_; }
   const XpbdModel& model() const { return model_; }  // as set up (host; positions of the start)
