@@ -10,6 +10,7 @@
 #include "geometry/sdf_factory.hpp"
 #include "rigid/contact_sdf.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
+#include "solvers/rigid/rigid_solver.hpp"
 #include "support/scene_world.hpp"
 
 using namespace splatsim;
@@ -95,4 +96,42 @@ TEST(BackgroundCollider, JellyCutFromTheDonutRestsOnTheRestOfIt) {
   const Result without = drop(false);
   EXPECT_LT(without.min_z, with.min_z - 0.03);
   RecordProperty("min_sdf_with_collider_m", std::to_string(with.min_d));
+}
+
+// Rigid bodies take the background as a static collider too: a ball wider than the donut's hole
+// (all of the donut is background here) comes to rest on the rim of the hole, not on the floor.
+TEST(BackgroundCollider, RigidBallRestsOnTheCapturedDonut) {
+  const std::string text = R"(
+[simulation]
+duration = 0.8
+fps = 10
+max_dt = 1e-3
+gravity = [0, 0, -9.81]
+[domain]
+min = [-0.15, -0.15, -0.01]
+max = [0.15, 0.15, 0.2]
+[rigid]
+ground = true
+[splat]
+file = ")" + kShared + R"(/data/gs/gshairlod_donut_fused.ply"
+[splat.collider]
+cell_size = 0.003
+[[object]]
+name = "ball"
+solver = "rigid"
+shape = "sphere"
+center = [0.003, 0.002, 0.15]
+radius = 0.045
+material = { density = 1000 }
+)";
+  test::SceneWorld s(text, "background_rigid.toml");
+  s.world->advance_to(0.8);
+  const auto& qpos = s.solver<RigidSolver>("rigid").qpos();
+  const double z = qpos[2];  // the free joint's position (x, y, z, quaternion)
+  const auto sdf = geometry::make_sdf_sampler<double, rigid::HostDevice>(to_sdf_grid<rigid::HostDevice>(*s.assets.background));
+  const double c[3] = {qpos[0], qpos[1], qpos[2]};
+  const double gap = sdf.distance(c) - 0.045;  // ball surface to the background surface
+  std::printf("ball at (%.4f, %.4f, %.4f) m, gap to the captured surface %.4f m\n", c[0], c[1], c[2], gap);
+  EXPECT_GT(z, 0.045 + 0.02);  // held by the rim, 2 cm or more above where the floor would hold it
+  EXPECT_NEAR(gap, 0.0, 0.003);  // resting on the surface within one collider cell
 }
