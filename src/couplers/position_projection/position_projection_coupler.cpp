@@ -235,6 +235,18 @@ double PositionProjectionCoupler::stable_dt(double cfl) const {
   return dt;
 }
 
+void PositionProjectionCoupler::checkpoint(Checkpoint& c) {
+  c.value("substeps", substeps_);
+  c.value("substeps_in_contact", substeps_in_contact_);
+  c.value("particle_updates", moved_);
+  c.value("launches", launches_);
+  c.value("skipped_launches", skipped_);
+  c.value("total_impulse", total_impulse_);
+  c.value("impulse_magnitude", impulse_magnitude_);
+  c.value("inner_substeps", inner_substeps_);
+  c.vector("closing", closing_);
+}
+
 nlohmann::json PositionProjectionCoupler::counters() const {
   return {{"substeps", substeps_},
           {"substeps_in_contact", substeps_in_contact_},

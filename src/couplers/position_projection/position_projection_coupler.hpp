@@ -47,6 +47,9 @@ class PositionProjectionCoupler final : public Coupler {
   void couple(const StepContext& ctx) override;
   double stable_dt(double cfl) const override;
   nlohmann::json counters() const override;
+  // Its counters and what the next substep's stable_dt reads (the last broad phase's gaps and
+  // closing speeds, the XPBD substeps seen); attachments are rebuilt from the scene's start.
+  void checkpoint(Checkpoint& c) override;
 
   const double* total_impulse() const { return total_impulse_; }  // N s given to the bodies (linear)
   long long particles_moved() const { return moved_; }
