@@ -414,6 +414,65 @@ thickness = 0.005
   EXPECT_LT(vmax, 0.2) << "and has come to rest";
 }
 
+// Sand (1.3 kg) dropped onto a light cloth (0.05 kg) pinned at its corners: the cloth sags like a
+// hammock and carries it; no sand gets through (every sand particle stays above the cloth's
+// lowest point less a cell), though the velocity exchange alone would give the cloth little say.
+TEST(CouplingGridExchange, PinnedClothCarriesSand) {
+  const double dx = 0.02;
+  SceneRun r(R"([simulation]
+duration = 0.6
+fps = 10
+max_dt = 1e-3
+[domain]
+min = [0, 0, 0]
+max = [0.4, 0.4, 0.4]
+boundary = "friction"
+friction = 0.5
+[mpm]
+cell_size = 0.02
+[[object]]
+name = "sand"
+solver = "mpm"
+shape = "box"
+center = [0.2, 0.2, 0.3]
+size = [0.1, 0.1, 0.08]
+[object.material]
+model = "sand"
+density = 1600
+youngs_modulus = 5e4
+poisson_ratio = 0.3
+friction_angle = 30
+[[object]]
+name = "cloth"
+solver = "xpbd"
+kind = "cloth"
+shape = "grid"
+center = [0.2, 0.2, 0.2]
+size = [0.3, 0.3, 0]
+resolution = [16, 16, 1]
+density = 0.5
+thickness = 0.005
+[[object.pin]]
+point = [0.05, 0.05, 0.2]
+[[object.pin]]
+point = [0.35, 0.05, 0.2]
+[[object.pin]]
+point = [0.05, 0.35, 0.2]
+[[object.pin]]
+point = [0.35, 0.35, 0.2]
+)");
+  r.world->advance_to(0.6);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), r.mpm().particles().x);
+  const auto cloth = r.solver<XpbdSolver>("xpbd").positions();
+  double sand_lo = 1e30, cloth_lo = 1e30;
+  for (size_t p = 0; p < hs.extent(0); ++p) sand_lo = std::min(sand_lo, double(hs(p, 2)));
+  for (const Vec3d& c : cloth) cloth_lo = std::min(cloth_lo, c[2]);
+  std::printf("lowest sand particle %.4f m, lowest cloth particle %.4f m (pins at 0.2 m)\n", sand_lo, cloth_lo);
+  EXPECT_LT(cloth_lo, 0.2 - 0.002) << "the cloth sagged under the sand";
+  EXPECT_GT(sand_lo, cloth_lo - dx) << "no sand fell through";
+  EXPECT_GT(sand_lo, 0.15);
+}
+
 namespace {
 std::string shipped_scene(const std::string& name, const std::vector<std::pair<std::string, std::string>>& edits) {
   std::ifstream in(std::string(SPLATSIM_SOURCE_DIR) + "/scenes/" + name);
