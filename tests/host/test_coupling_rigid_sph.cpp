@@ -126,8 +126,9 @@ std::string tank_with_box(double density, double bottom, double duration, bool g
 // Archimedes: a box of density 500 floats in water of density 1000 with half its height under
 // the surface. It starts at that draft; what holds it there is the fluid's pressure on it (the
 // moving boundary's reaction), so a missing or mis-scaled pressure coupling makes it sink or rise.
-// Measured at r = 5 mm (the draft 6 r): -13.0 % against the surface particles' level, -8.6 %
-// against the level of the water's volume (the box rides 2.6-3.9 mm, about 0.5-0.8 r, high): the SPH
+// Measured at r = 5 mm (the draft 6 r): -11.4 % against the surface particles' level, -6.7 %
+// against the level of the water's volume (the box rides 2.0-3.4 mm, about 0.4-0.7 r, high; at
+// r = 3.5 mm, 15,520 particles, with the softness at r/4: -11.5 % and -7.0 %): the SPH
 // boundary's pressure on a body acts as if the body were thicker on its wetted faces, an error of
 // the kernel-smoothed boundary, not of the exchange (the pressure impulse carries the weight,
 // checked below). The 3 % the issue asks for is not met at this resolution; the bounds here are

@@ -27,10 +27,12 @@ std::vector<long long> linear_totals(const BodyFace& f) {
 SdfImpulseSphCoupler::SdfImpulseSphCoupler(const SdfImpulseSettings& s, double default_friction,
                                            ParticleFace& particles, BodyFace& bodies)
     : particles_(particles), bodies_(bodies), default_friction_(default_friction) {
-  // Default softness: a quarter of the particle radius. At a resting particle's distance r from a
-  // body w is 2 %, so the impulses act on particles pressed closer and the pressure carries resting
-  // loads (at r/2 the impulses took 9 % of a floating box's weight and held it 0.6 mm higher).
-  const double eps = s.softness > 0 ? s.softness : 0.25 * double(particles.max_radius);
+  // Default softness: an eighth of the particle radius. At a resting particle's distance r from a
+  // body w is 3e-4, so the impulses act on particles pressed closer and the pressure carries resting
+  // loads: each substep the trial twist has a resting body falling by g dt onto its band, and what
+  // the impulses take of its weight holds it too high (a floating box's draft: -17.6 % at r/2,
+  // -13.0 % at r/4, -11.4 % at r/8).
+  const double eps = s.softness > 0 ? s.softness : 0.125 * double(particles.max_radius);
   params_.softness = Real(eps);
   params_.band = Real(kBandInSoftness * eps);
   params_.restitution = Real(s.restitution);
