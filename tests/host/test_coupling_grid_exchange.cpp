@@ -289,7 +289,7 @@ point = [0.6, 0.60, 0.60]
 // the far-field level rise gives the displaced volume, which over the slab's footprint is 21 %
 // short of H rho_j / rho_w at this resolution (10 cells across): the contact acts over about a cell
 // around the slab, so its bottom edges also rest on the water beside it (a wider effective
-// footprint). Without slip the water beside the slab sticks to it and carries more (60 % short).
+// footprint). Without slip the water beside the slab sticks to it and carries more (38 % short).
 TEST(CouplingGridExchange, JellyFloatsOnSphWaterNearTheDensityRatiosDraft) {
   const double H = 0.1, W = 0.2, rho_j = 500, rho_w = 1000, r_sph = 0.01, L = 0.32, depth = 0.16, dx = 0.02;
   SceneRun r(R"(
