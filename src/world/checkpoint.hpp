@@ -53,7 +53,7 @@ class Checkpoint {
   template <class T>
   void value(const std::string& name, T& v) {
     static_assert(std::is_trivially_copyable<T>::value, "Checkpoint::value needs a trivially copyable type");
-    if (!loading_) return put(name, {1}, &v, sizeof(T));
+    if (!loading_) return put(name, std::vector<std::uint64_t>{1}, &v, sizeof(T));
     const Record& r = get(name, sizeof(T));
     std::memcpy(&v, r.bytes.data(), sizeof(T));
   }
@@ -62,7 +62,7 @@ class Checkpoint {
   template <class T>
   void vector(const std::string& name, std::vector<T>& v) {
     static_assert(std::is_trivially_copyable<T>::value, "Checkpoint::vector needs trivially copyable elements");
-    if (!loading_) return put(name, {v.size()}, v.data(), v.size() * sizeof(T));
+    if (!loading_) return put(name, std::vector<std::uint64_t>{std::uint64_t(v.size())}, v.data(), v.size() * sizeof(T));
     const Record& r = get(name, std::size_t(-1));
     if (r.bytes.size() % sizeof(T) != 0) fail(name, "holds " + std::to_string(r.bytes.size()) + " bytes, not whole elements");
     v.resize(r.bytes.size() / sizeof(T));

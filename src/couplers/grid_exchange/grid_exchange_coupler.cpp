@@ -95,6 +95,17 @@ double GridExchangeCoupler::stable_dt(double cfl) const {
   return cfl * double(grid_.geom.dx) / v;
 }
 
+void GridExchangeCoupler::checkpoint(Checkpoint& c) {
+  c.value("near", near_);
+  c.value("pushes", pushes_);
+  c.value("substeps", substeps_);
+  c.value("launches", launches_);
+  c.value("skipped", skipped_);
+  c.value("node_exchanges", node_exchanges_);
+  c.value("to_mpm", to_mpm_);
+  c.value("exchanged", exchanged_);
+}
+
 nlohmann::json GridExchangeCoupler::counters() const {
   return {{"pair", pair_},
           {"substeps", substeps_},

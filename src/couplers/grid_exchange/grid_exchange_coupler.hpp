@@ -28,6 +28,7 @@ class GridExchangeCoupler final : public Coupler {
   void couple(const StepContext& ctx) override;
   double stable_dt(double cfl) const override;
   nlohmann::json counters() const override;
+  void checkpoint(Checkpoint& c) override;  // counters and the last broad phase (stable_dt reads it)
 
   long long launches() const { return launches_; }  // substeps whose boxes overlapped
   long long skipped() const { return skipped_; }    // substeps the broad phase skipped
