@@ -94,7 +94,7 @@ Assets load_assets(const Scene& scene) {
   if (scene.splat.file.empty()) return a;
   auto as_read = std::make_shared<GaussianCloud>();
   try {
-    *as_read = read_gaussian_ply(scene.splat.file);
+    *as_read = read_gaussian_ply(scene.splat.file, &a.warnings);
   } catch (const InputError& e) {
     throw SceneError(scene.splat.loc, "splat.file", e.what());
   }

@@ -64,7 +64,9 @@ int cmd_info(const std::string& path, bool json) {
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == ".ply") {
     try {
-      const PlyInfo info = ply_info(read_gaussian_ply(path));
+      std::vector<std::string> warnings;
+      const PlyInfo info = ply_info(read_gaussian_ply(path, &warnings));
+      for (const std::string& w : warnings) std::cerr << "splatsim: warning: " << w << "\n";
       std::cout << (json ? ply_info_json(info) : format_ply_info(info)) << "\n";
       return kExitOk;
     } catch (const InputError&) {

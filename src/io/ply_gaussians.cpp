@@ -613,7 +613,7 @@ void check_cloud(const std::string& path, const GaussianCloud& c) {
 
 }  // namespace
 
-GaussianCloud read_gaussian_ply(const std::string& path) {
+GaussianCloud read_gaussian_ply(const std::string& path, std::vector<std::string>* warnings) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(st)) fail(path, "cannot open: no such file");
@@ -627,6 +627,25 @@ GaussianCloud read_gaussian_ply(const std::string& path) {
   GaussianCloud c;
   if (h.format == Format::Ascii) read_ascii(path, f.get(), file_size, h, c);
   else read_binary(path, f.get(), file_size, h, c);
+  if (warnings) {
+    const Element& v = h.elements[h.vertex_index];
+    const bool opacity = std::any_of(v.props.begin(), v.props.end(), [](const Property& p) { return p.name == "opacity"; });
+    if (!opacity && c.count > 0)
+      warnings->push_back(path + ": no opacity property: all " + std::to_string(c.count) +
+                          " Gaussians get opacity 0.5 (logit 0)");
+    // Bytes after the last declared element of a binary file (every element fixed-size there).
+    if (h.format != Format::Ascii) {
+      std::uint64_t end = h.data_start;
+      bool fixed = true;
+      for (const Element& e : h.elements) {
+        fixed = fixed && !e.has_list();
+        end += e.count * e.stride();
+      }
+      if (fixed && file_size > end)
+        warnings->push_back(path + ": " + std::to_string(file_size - end) + " bytes after the " + std::to_string(c.count) +
+                            " declared vertices (and the elements after them) are ignored");
+    }
+  }
   return c;
 }
 

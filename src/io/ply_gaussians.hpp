@@ -14,12 +14,16 @@
 // f_rest_0..K-1 opacity scale_0..2 rot_0..3 then the extras. The file is written to
 // path + ".tmp" and renamed over path, so a reader never sees a partial file.
 #include <string>
+#include <vector>
 
 #include "io/gaussian_cloud.hpp"
 
 namespace splatsim {
 
-GaussianCloud read_gaussian_ply(const std::string& path);
+// `warnings`, when given, receives what was read but is suspect (each naming the file and a
+// count): no opacity property (every Gaussian gets logit 0, opacity 0.5), bytes after the
+// declared elements of a binary file (ignored).
+GaussianCloud read_gaussian_ply(const std::string& path, std::vector<std::string>* warnings = nullptr);
 
 // Throws InputError if the file cannot be written (the temporary is removed), and
 // std::invalid_argument if the cloud's arrays do not match its count / SH degree or an extra

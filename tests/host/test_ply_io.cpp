@@ -645,3 +645,31 @@ TEST_F(PlyIo, WriterIsAtomicAndValidates) {
     EXPECT_FALSE(fs::exists(file(f) + ".tmp"));
   }
 }
+
+// A splat file without an opacity property, with bytes after its vertices: it loads (opacity
+// 0.5, the trailing bytes ignored) and each oddity is a warning naming the count.
+TEST(PlyWarnings, MissingOpacityAndTrailingBytesAreWarnedAbout) {
+  const fs::path dir = fs::temp_directory_path() / ("splatsim_plywarn_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path file = dir / "no_opacity.ply";
+  {
+    std::ofstream o(file, std::ios::binary);
+    o << "ply\nformat binary_little_endian 1.0\nelement vertex 3\n";
+    for (const char* p : {"x", "y", "z", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3"})
+      o << "property float " << p << "\n";
+    o << "end_header\n";
+    for (int g = 0; g < 3; ++g) {
+      const float v[10] = {0.01f * g, 0, 0, -4, -4, -4, 1, 0, 0, 0};
+      o.write(reinterpret_cast<const char*>(v), sizeof v);
+    }
+    o << "trailing garbage";  // 16 bytes
+  }
+  std::vector<std::string> warnings;
+  const GaussianCloud c = splatsim::read_gaussian_ply(file.string(), &warnings);
+  ASSERT_EQ(c.count, 3u);
+  EXPECT_EQ(c.opacity[2], 0.0f);  // logit 0: opacity 0.5
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_NE(warnings[0].find("no opacity property: all 3 Gaussians get opacity 0.5"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[1].find("16 bytes after the 3 declared vertices"), std::string::npos) << warnings[1];
+  fs::remove_all(dir);
+}

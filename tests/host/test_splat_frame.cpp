@@ -261,3 +261,4 @@ density = 1000
   EXPECT_TRUE(same_floats(stat.opacity, in.opacity));
   fs::remove_all(dir);
 }
+
