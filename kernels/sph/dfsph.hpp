@@ -145,7 +145,7 @@ void apply_pressure(const Exec& exec, const Particles<T, Device>& p, const Smoot
 // keeps the pressure where it is needed and drops it where a particle has come free. A lone
 // particle (no fluid neighbour) is left out: its factor is set by the boundary alone,
 // 1 / (2 rho0^2 |grad Psi|^2), so a value from a substep near the support's edge (|grad Psi| tiny,
-// pi huge) applied one step closer to the wall would throw it off at many times its speed.
+// pi huge) applied one step closer to the wall would fling it off at many times its speed.
 template <class Exec, class T, class Device>
 void warm_start_where_compressed(const Exec& exec, const Particles<T, Device>& p, const Kokkos::View<T*, Device>& pv,
                                  T factor, int min_neighbours = 0) {

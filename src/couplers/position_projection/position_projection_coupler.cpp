@@ -4,34 +4,12 @@
 #include <cmath>
 #include <limits>
 
+#include "couplers/body_impulses.hpp"
 #include "couplers/registry.hpp"
 #include "kernels/diagnostics/bounding_box.hpp"
 #include "solvers/rigid/rigid_keys.hpp"
 
 namespace splatsim {
-
-namespace {
-// Sum over links of the accumulator's linear part, in fixed-point units (exact).
-std::vector<long long> linear_totals(const BodyFace& f) {
-  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f.impulse);
-  std::vector<long long> t(3, 0);
-  for (std::size_t l = 0; l < h.extent(0); ++l)
-    for (int a = 0; a < 3; ++a) t[a] += h(l, a);
-  return t;
-}
-
-// Largest speed of a point of the shape's box: |v| + |w| R about the link origin (0 when fixed).
-double shape_speed(const BodyShape& s, const BodyLinkState& b) {
-  double r2 = 0, v2 = 0, w2 = 0;
-  for (int a = 0; a < 3; ++a) {
-    const double far = std::max(std::abs(double(s.lo[a] - b.p[a])), std::abs(double(s.hi[a] - b.p[a])));
-    r2 += far * far;
-    v2 += double(b.v[a]) * double(b.v[a]);
-    w2 += double(b.w[a]) * double(b.w[a]);
-  }
-  return std::sqrt(v2) + std::sqrt(w2 * r2);
-}
-}  // namespace
 
 PositionProjectionCoupler::PositionProjectionCoupler(const PositionProjectionSettings& s, double default_friction,
                                                      ParticleFace& particles, BodyFace& bodies)
@@ -211,13 +189,7 @@ void PositionProjectionCoupler::couple(const StepContext&) {
   if (moved_step_ > 0) ++substeps_in_contact_;
   moved_step_ = 0;
   const std::vector<long long> after = linear_totals(bodies_);
-  double mag2 = 0;
-  for (int a = 0; a < 3; ++a) {
-    const double J = double(after[a] - before_[a]) * bodies_.linear_quantum;
-    total_impulse_[a] += J;
-    mag2 += J * J;
-  }
-  impulse_magnitude_ += std::sqrt(mag2);
+  impulse_magnitude_ += add_impulse(bodies_, before_, after, total_impulse_);
 }
 
 double PositionProjectionCoupler::stable_dt(double cfl) const {

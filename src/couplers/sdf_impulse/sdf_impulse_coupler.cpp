@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "couplers/body_impulses.hpp"
 #include "couplers/registry.hpp"
 #include "kernels/diagnostics/bounding_box.hpp"
 #include "solvers/rigid/rigid_keys.hpp"
@@ -14,14 +15,6 @@ namespace {
 // Nodes with w = exp(-d / eps) below 1e-3 are left alone: d > eps ln(1000).
 constexpr double kBandInSoftness = 6.907755278982137;
 
-// Sum over links of the accumulator's linear part, in fixed-point units (exact).
-std::vector<long long> linear_totals(const BodyFace& f) {
-  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), f.impulse);
-  std::vector<long long> t(3, 0);
-  for (std::size_t l = 0; l < h.extent(0); ++l)
-    for (int a = 0; a < 3; ++a) t[a] += h(l, a);
-  return t;
-}
 }  // namespace
 
 SdfImpulseCoupler::SdfImpulseCoupler(const SdfImpulseSettings& s, double default_friction, GridFace& grid,
@@ -78,31 +71,12 @@ void SdfImpulseCoupler::couple(const StepContext& ctx) {
   if (touched == 0) return;
   ++substeps_in_contact_;
   const std::vector<long long> after = linear_totals(bodies_);
-  double mag2 = 0;
-  for (int a = 0; a < 3; ++a) {
-    const double J = double(after[a] - before_[a]) * bodies_.linear_quantum;
-    total_impulse_[a] += J;
-    mag2 += J * J;
-  }
-  impulse_magnitude_ += std::sqrt(mag2);
+  impulse_magnitude_ += add_impulse(bodies_, before_, after, total_impulse_);
 }
 
 double SdfImpulseCoupler::stable_dt(double cfl) const {
   // A body's surface crosses at most cfl cells per substep: |v| + |w| R over every shape's box.
-  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bodies_.links);
-  double vmax = 0;
-  for (const BodyShape& s : bodies_.shapes) {
-    if (s.link < 0) continue;
-    const BodyLinkState& b = h(s.link);
-    double r2 = 0, v2 = 0, w2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double far = std::max(std::abs(double(s.lo[a] - b.p[a])), std::abs(double(s.hi[a] - b.p[a])));
-      r2 += far * far;
-      v2 += double(b.v[a]) * double(b.v[a]);
-      w2 += double(b.w[a]) * double(b.w[a]);
-    }
-    vmax = std::max(vmax, std::sqrt(v2) + std::sqrt(w2 * r2));
-  }
+  const double vmax = max_shape_speed(bodies_);
   if (!(vmax > 0) || !std::isfinite(vmax)) return std::numeric_limits<double>::infinity();
   return cfl * double(grid_.geom.dx) / vmax;
 }
