@@ -73,6 +73,7 @@ void pbf_lambda(const Exec& exec, const Kokkos::View<T* [3], Device>& snap, cons
                 const Kokkos::View<T*, Device>& lambda, const Kokkos::View<T*, Device>& rho) {
   const auto start = list.start;
   const auto order = list.order;
+  const T h2 = p.h * p.h;
   Kokkos::parallel_for(
       "splatsim::xpbd::pbf_lambda", Kokkos::RangePolicy<Exec>(exec, 0, static_cast<int>(snap.extent(0))),
       KOKKOS_LAMBDA(const int i) {
@@ -86,6 +87,8 @@ void pbf_lambda(const Exec& exec, const Kokkos::View<T* [3], Device>& snap, cons
             d[a] = xi[a] - snap(j, a);
             r2 += d[a] * d[a];
           }
+          // Out of range every term is exactly 0 (sqrt(fl(h h)) = h): skip the sqrt and the divisions.
+          if (!(r2 < h2)) return;
           density += poly6(r2, p.h);
           T gw[3];
           spiky_grad(d, kmath::sqrt(r2), p.h, gw);
@@ -106,6 +109,7 @@ void pbf_move(const Exec& exec, const Kokkos::View<T* [3], Device>& x, const Kok
   const auto start = list.start;
   const auto order = list.order;
   const T w_dq = poly6(p.dq * p.h * p.dq * p.h, p.h);
+  const T h2 = p.h * p.h;
   Kokkos::parallel_for(
       "splatsim::xpbd::pbf_move", Kokkos::RangePolicy<Exec>(exec, 0, static_cast<int>(x.extent(0))),
       KOKKOS_LAMBDA(const int i) {
@@ -119,6 +123,8 @@ void pbf_move(const Exec& exec, const Kokkos::View<T* [3], Device>& x, const Kok
             d[a] = xi[a] - snap(j, a);
             r2 += d[a] * d[a];
           }
+          // Out of range every term is exactly 0 (sqrt(fl(h h)) = h): skip the sqrt and the divisions.
+          if (!(r2 < h2)) return;
           const T ratio = poly6(r2, p.h) / w_dq;
           const T s_corr = -p.k_corr * ratio * ratio * ratio * ratio / p.d0;
           T gw[3];
@@ -137,6 +143,7 @@ void pbf_xsph(const Exec& exec, const Kokkos::View<T* [3], Device>& x, const Kok
               const spatial::CellList<Device>& list, const spatial::CellGrid<T>& g, const PbfParams<T>& p) {
   const auto start = list.start;
   const auto order = list.order;
+  const T h2 = p.h * p.h;
   Kokkos::parallel_for(
       "splatsim::xpbd::pbf_xsph", Kokkos::RangePolicy<Exec>(exec, 0, static_cast<int>(x.extent(0))),
       KOKKOS_LAMBDA(const int i) {
@@ -147,6 +154,7 @@ void pbf_xsph(const Exec& exec, const Kokkos::View<T* [3], Device>& x, const Kok
           if (!fluid(j)) return;
           T r2 = T(0);
           for (int a = 0; a < 3; ++a) r2 += (xi[a] - x(j, a)) * (xi[a] - x(j, a));
+          if (!(r2 < h2)) return;  // W = 0
           const T wgt = poly6(r2, p.h) / p.rho0;
           for (int a = 0; a < 3; ++a) dv[a] += (vsnap(j, a) - vsnap(i, a)) * wgt;
         });
