@@ -10,7 +10,11 @@ DEPS="${SPLATSIM_DEPS:-$HOME/.cache/splatsim}"
 KOKKOS_PREFIX="$DEPS/kokkos-3.4.1-openmp"
 PKGS=(cmake g++ make pkg-config libeigen3-dev libhdf5-dev libembree-dev
       libgtest-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev dpkg-dev clang-14 libclang-rt-14-dev llvm-14 libassimp-dev
-      libtinyxml2-dev libmujoco-dev liburdfdom-dev libpng-dev ffmpeg chromium)
+      libtinyxml2-dev libmujoco-dev liburdfdom-dev libpng-dev ffmpeg chromium python3-matplotlib)
+# Node.js and npm for the web viewer's libraries and its headless check: Debian's, unless a node
+# is already on PATH (a newer one from elsewhere stays).
+command -v node >/dev/null || PKGS+=(nodejs)
+command -v npm >/dev/null || PKGS+=(npm)
 
 log() { echo "[setup] $*" >&2; }
 

@@ -11,7 +11,9 @@
 #include "common/errors.hpp"
 #include "io/atomic_file.hpp"
 #include "io/ply_gaussians.hpp"
+#include "io/splat_format.hpp"
 #include "render/preview.hpp"
+#include "render/web_player.hpp"
 
 namespace fs = std::filesystem;
 
@@ -43,6 +45,10 @@ std::string base64(const std::string& s) {
   return out;
 }
 
+// A .ply frame as base64 of the compact .splat layout (io/splat_format.hpp): 32 instead of up to
+// 248 bytes a Gaussian, and the viewer takes it without parsing a header.
+std::string splat_base64(const fs::path& ply) { return base64(to_splat_bytes(read_gaussian_ply(ply.string()))); }
+
 std::string js_vec(const Vec3d& v) {
   std::ostringstream o;
   o.precision(9);
@@ -57,85 +63,6 @@ fs::path library_dir(const std::string& given) {
   return fs::path(home ? home : ".") / ".cache" / "splatsim" / "npm" / "web-viewer";
 }
 
-// The page's own script: decode the embedded .ply files into blob URLs, show the static scene
-// and frame 0, then swap the frame scene at the run's frame rate; document.body.dataset.status
-// says how far it got (the headless test reads it).
-const char* kPlayer = R"JS(
-const GS = window["Gaussian Splats 3D"];
-const status = (s) => { console.log("splatsim-status: " + s); document.body.dataset.status = s;
-                        document.getElementById("status").textContent = s; };
-// Keep the WebGL drawing buffer so coverage() can measure what the page shows.
-const getContext = HTMLCanvasElement.prototype.getContext;
-HTMLCanvasElement.prototype.getContext = function (type, attrs) {
-  if (type === "webgl2" || type === "webgl") attrs = Object.assign({}, attrs || {}, {preserveDrawingBuffer: true});
-  return getContext.call(this, type, attrs);
-};
-// Pages opened from file:// cannot start workers from blob: URLs in Chromium; the splat library
-// makes its sort worker from one, so hand it the same script as a data: URL.
-const NativeWorker = window.Worker;
-window.Worker = function (url, options) {
-  let u = String(url);
-  if (u.startsWith("blob:") && WORKER_SOURCES.has(u))
-    u = "data:text/javascript;base64," + btoa(unescape(encodeURIComponent(WORKER_SOURCES.get(u))));
-  return new NativeWorker(u, options);
-};
-const WORKER_SOURCES = new Map();
-const nativeCreateObjectURL = URL.createObjectURL;
-URL.createObjectURL = function (obj) {
-  const url = nativeCreateObjectURL.call(URL, obj);
-  if (obj instanceof Blob && /javascript/.test(obj.type) && obj.__text !== undefined) WORKER_SOURCES.set(url, obj.__text);
-  return url;
-};
-const NativeBlob = window.Blob;
-window.Blob = function (parts, options) {
-  const b = new NativeBlob(parts, options);
-  if (options && /javascript/.test(options.type || "") && parts.every((p) => typeof p === "string")) b.__text = parts.join("");
-  return b;
-};
-window.Blob.prototype = NativeBlob.prototype;
-const toUrl = (b64) => {
-  const bin = atob(b64), bytes = new Uint8Array(bin.length);
-  for (let i = 0; i < bin.length; ++i) bytes[i] = bin.charCodeAt(i);
-  return nativeCreateObjectURL.call(URL, new NativeBlob([bytes], {type: "application/octet-stream"}));
-};
-const frameUrls = RUN.frames.map(toUrl);
-const staticUrl = RUN.staticPly ? toUrl(RUN.staticPly) : null;
-const viewer = new GS.Viewer({
-  cameraUp: RUN.up, initialCameraPosition: RUN.position, initialCameraLookAt: RUN.lookAt,
-  sharedMemoryForWorkers: false, gpuAcceleratedSort: false, dynamicScene: false, selfDrivenMode: true,
-  useBuiltInControls: true, rootElement: document.getElementById("view")
-});
-const opts = (url) => ({format: GS.SceneFormat.Ply, showLoadingUI: false, progressiveLoad: false,
-                        splatAlphaRemovalThreshold: 1});
-// Fraction of non-black pixels of the WebGL canvas, on a 160 x 90 copy (scripts/web_view_check.mjs).
-function coverage() {
-  const src = viewer.renderer.domElement, c = document.createElement("canvas");
-  c.width = 160; c.height = 90;
-  const g = c.getContext("2d");
-  g.drawImage(src, 0, 0, c.width, c.height);
-  const d = g.getImageData(0, 0, c.width, c.height).data;
-  let n = 0;
-  for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 30) ++n;
-  return n / (c.width * c.height);
-}
-let frame = 0, busy = false, shown = 0;
-async function show(k) {
-  busy = true;
-  const idx = staticUrl ? 1 : 0;
-  if (viewer.getSceneCount() > idx) await viewer.removeSplatScene(idx, false);
-  await viewer.addSplatScene(frameUrls[k], opts(frameUrls[k]));
-  frame = k; ++shown; busy = false;
-  status("frame " + k + " shown (" + shown + " shown, " + RUN.frames.length + " frames)");
-}
-async function main() {
-  status("loading");
-  viewer.start();
-  if (staticUrl) await viewer.addSplatScene(staticUrl, opts(staticUrl));
-  await show(0);
-  setInterval(() => { if (!busy && RUN.frames.length > 1) show((frame + 1) % RUN.frames.length); }, 1000 / RUN.fps);
-}
-main().catch((e) => status("error: " + e));
-)JS";
 }  // namespace
 
 WebViewResult write_web_view(const WebViewOptions& opt) {
@@ -159,20 +86,29 @@ WebViewResult write_web_view(const WebViewOptions& opt) {
 
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>splatsim: " << run.filename().string()
-       << "</title>\n<style>html,body{margin:0;height:100%;background:#000;color:#ccc;font:13px sans-serif}"
-          "#view{width:100%;height:100%}#status{position:fixed;left:8px;top:6px}</style></head>\n"
-          "<body data-status=\"starting\"><div id=\"view\"></div><div id=\"status\"></div>\n";
+       << "</title>\n<style>" << kWebPageStyle << "</style></head>\n<body data-status=\"starting\">\n" << kWebPageBody;
   html << "<script>var THREE = {};\n(function (exports) {\n" << slurp(three) << "\n})(THREE);\n</script>\n";
   html << "<script>\n" << slurp(gs3d) << "\n</script>\n";
   html << "<script>\nconst RUN = {fps: " << cam.fps << ", up: " << js_vec(cam.spec.up) << ", position: "
        << js_vec(cam.spec.position) << ", lookAt: " << js_vec(cam.spec.look_at) << ",\n  staticPly: ";
   if (fs::exists(ply / "static.ply"))
-    html << "\"" << base64(slurp(ply / "static.ply")) << "\"";
+    html << "\"" << splat_base64(ply / "static.ply") << "\"";
   else
     html << "null";
-  html << ",\n  frames: [\n";
-  for (std::size_t i = 0; i < frames.size(); ++i) html << "\"" << base64(slurp(frames[i])) << "\",\n";
-  html << "]};\n" << kPlayer << "</script>\n</body></html>\n";
+  // summary.json goes in as base64 so that no text in it can end the script; the video is linked,
+  // not embedded (the page lies in RUN_DIR, so the relative link works from file://).
+  html << ",\n  summary: ";
+  if (fs::exists(run / "summary.json"))
+    html << "\"" << base64(slurp(run / "summary.json")) << "\"";
+  else
+    html << "null";
+  html << ",\n  video: " << (fs::exists(run / "preview" / "preview.mp4") ? "\"preview/preview.mp4\"" : "null");
+  html << ",\n  frameTimes: [";
+  for (std::size_t i = 0; i < frames.size(); ++i)  // frame_NNNNN.ply is written at t = NNNNN / fps
+    html << (i ? ", " : "") << std::atoi(frames[i].stem().string().c_str() + 6) / cam.fps;
+  html << "],\n  frames: [\n";
+  for (std::size_t i = 0; i < frames.size(); ++i) html << "\"" << splat_base64(frames[i]) << "\",\n";
+  html << "]};\n" << kWebPlayer << "</script>\n</body></html>\n";
 
   WebViewResult r;
   r.page = (run / "index.html").string();

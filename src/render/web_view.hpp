@@ -1,8 +1,12 @@
 #pragma once
 // `splatsim view RUN_DIR`: RUN_DIR/index.html, one self-contained offline page (no server, no
 // network) that plays the run's ply/frame_*.ply over ply/static.ply as splats with three.js and
-// @mkkellogg/gaussian-splats-3d (installed by scripts/web_viewer_setup.sh and copied in). The
-// .ply files are embedded as base64; the camera starts where `splatsim render` would put it.
+// @mkkellogg/gaussian-splats-3d (installed by scripts/web_viewer_setup.sh and copied in): orbit
+// and zoom, play/pause, a time slider, the frame rate; beside it the run's summary.json (solvers,
+// couplers, particles, wall time, a chart of the wall time per solver and coupler) and the preview
+// video of `splatsim render` when there is one. The frames are embedded as base64 of the compact
+// .splat layout (io/splat_format.hpp: 32 bytes a Gaussian, degree-0 colour), the summary as
+// base64 of its JSON; the camera starts where `splatsim render` would put it.
 #include <string>
 
 namespace splatsim {
