@@ -4,7 +4,7 @@
 // clustered positions (Gaussian blobs, crowded cells). Also the gather of MPM-sized particle
 // state into the new order, a device copy for the machine's memory bandwidth, and a hash of
 // each permutation (equal for any thread count). Median of runs.
-// Usage: bench_cell_list_sort [--n 1000000] [--runs 7]
+// Usage: bench_cell_list_sort [--n 1000000] [--runs 7] [--csv FILE (append)]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "backends/exec_space.hpp"
 #include "kernels/spatial/cell_list.hpp"
 
@@ -71,9 +72,11 @@ unsigned long long order_hash(const Kokkos::View<int*, Device>& order) {
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   int n = 1000000, runs = 7;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--n") && i + 1 < argc) n = std::stoi(argv[++i]);
-    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::stoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::stoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
   }
   const ExecSpace exec;
   // ~8 particles per cell in the unit cube.
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
   }
 
   std::printf("%-10s %12s %10s %12s %20s\n", "input", "ms/sort", "Mpart/s", "gather ms", "order hash");
+  bench::CsvRows csv(csv_path, "input,threads,particles,runs,ms_per_sort,mparticles_per_s,gather_ms");
   for (const char* kind : {"uniform", "sorted", "clustered"}) {
     Points x = make_points(n, !std::strcmp(kind, "clustered"));
     spatial::CellList<Device> list;
@@ -143,6 +147,7 @@ int main(int argc, char** argv) {
     }
     const double s = median(t);
     std::printf("%-10s %12.2f %10.1f %12.2f %20llx\n", kind, s * 1e3, n / s / 1e6, median(g) * 1e3, order_hash(list.order));
+    csv.row(kind, bench::threads(), n, runs, s * 1e3, n / s / 1e6, median(g) * 1e3);
   }
   return 0;
 }

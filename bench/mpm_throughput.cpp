@@ -1,6 +1,6 @@
 // MPM substep throughput: particle-steps per second at ~10k, 100k and 1M particles,
 // fixed-corotated jelly resting on a slip floor, ~8 particles per cell. Median of runs.
-// Usage: bench_mpm_throughput [--sizes 10000,100000,1000000] [--runs 5] [--csv FILE]
+// Usage: bench_mpm_throughput [--sizes 10000,100000,1000000] [--runs 5] [--csv FILE (append)]
 //        [--sort-every N] (re-sort period, default the solver's; 0 never)
 //        [--shuffle] (particles start in random order, as after long mixing)
 //        [--material NAME] (default fixed_corotated; others with their default keys)
@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "plan/plan.hpp"
 #include "solvers/mpm/mpm_keys.hpp"
 #include "solvers/mpm/mpm_solver.hpp"
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   std::vector<long> sizes = {10000, 100000, 1000000};
   int runs = 5;
-  std::string csv = "bench_mpm_throughput.csv";
+  std::string csv;  // --csv FILE: append one row per size (bench_csv.hpp)
   double spacing = 0.43;
   int sort_every = -1;
   bool shuffle = false;
@@ -83,9 +84,9 @@ int main(int argc, char** argv) {
       spacing = std::stod(argv[++i]);
     }
   }
-  std::ofstream out(csv);
-  out << "backend,precision,threads,particles,particles_per_cell,grid_nodes,substeps_per_run,runs,"
-         "median_particle_steps_per_s,min_particle_steps_per_s,max_particle_steps_per_s\n";
+  bench::CsvRows out(csv, "material,start_order,sort_every,backend,precision,threads,particles,particles_per_cell,"
+                         "grid_nodes,substeps_per_run,runs,median_particle_steps_per_s,min_particle_steps_per_s,"
+                         "max_particle_steps_per_s,p2g_ns,g2p_ns");
   std::printf("material %s, backend %s, %s, concurrency %d, sort_every %s%s\n", material.c_str(), exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
               ExecSpace().concurrency(), sort_every < 0 ? "default" : std::to_string(sort_every).c_str(),
               shuffle ? ", shuffled start" : "");
@@ -131,10 +132,10 @@ int main(int argc, char** argv) {
     const double median = rates[rates.size() / 2];
     std::printf("%10ld %6.2f %10d %8d %16.3e %8.2e..%8.2e\n", n, n / cells, mpm->geometry().nodes(), steps, median,
                 rates.front(), rates.back());
-    out << exec_space_name() << "," << (sizeof(Real) == 8 ? "double" : "float") << "," << ExecSpace().concurrency()
-        << "," << n << "," << n / cells << "," << mpm->geometry().nodes() << "," << steps << "," << runs << ","
-        << median << "," << rates.front() << "," << rates.back() << "\n";
+    out.row(material, shuffle ? "shuffled" : "cell", sort_every, exec_space_name(), sizeof(Real) == 8 ? "double" : "float",
+            bench::threads(), n, n / cells, mpm->geometry().nodes(), steps, runs, median, rates.front(), rates.back(),
+            st.p2g * per, st.g2p * per);
   }
-  std::printf("wrote %s\n", csv.c_str());
+  if (!csv.empty()) std::printf("appended to %s\n", csv.c_str());
   return 0;
 }

@@ -6,7 +6,7 @@
 // Both framed automatically (as `splatsim render` does without [camera]). Per case: the first
 // render (warm-up, allocations) and then `--reps` renders; prints the min and median frame time
 // and the min of each phase (projection + keys, sort, blending). Run with OMP_NUM_THREADS=2.
-// Usage: bench_render_splat [--reps 5] [--ply SRC]
+// Usage: bench_render_splat [--reps 5] [--ply SRC] [--csv FILE (append)]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "backends/exec_space.hpp"
 #include "io/ply_gaussians.hpp"
 #include "render/camera.hpp"
@@ -60,7 +61,7 @@ GaussianCloud replicate(const GaussianCloud& src, int copies) {
   return out;
 }
 
-void bench(const char* name, const GaussianCloud& cloud, int w, int h, int reps, double target_s) {
+void bench_case(bench::CsvRows& csv, const char* name, const GaussianCloud& cloud, int w, int h, int reps, double target_s) {
   CameraSpec base;
   base.width = w;
   base.height = h;
@@ -91,21 +92,26 @@ void bench(const char* name, const GaussianCloud& cloud, int w, int h, int reps,
               "sort %.3f s, blend %.3f s\n",
               name, total.front(), total[total.size() / 2], reps, target_s, total[total.size() / 2] < target_s ? "met" : "NOT met",
               pmin, smin, bmin);
+  csv.row(name, bench::threads(), w, h, r.stats().gaussians, r.stats().visible, r.stats().pairs, reps, total.front(),
+          total[total.size() / 2], pmin, smin, bmin, target_s);
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   int reps = 5;
-  std::string src = std::string(SPLATSIM_BENCH_SHARED_DIR) + "/data/gs/gshairlod_donut_fused.ply";
+  std::string src = std::string(SPLATSIM_BENCH_SHARED_DIR) + "/data/gs/gshairlod_donut_fused.ply", csv_path;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::stoi(argv[++i]));
+    if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::max(1, std::stoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--ply") && i + 1 < argc) src = argv[++i];
   }
   std::printf("backend %s, %d threads\n", exec_space_name(), ExecSpace().concurrency());
   const GaussianCloud donut = read_gaussian_ply(src);
-  bench("donut", donut, 1280, 720, reps, 0.5);
+  bench::CsvRows csv(csv_path, "case,threads,width,height,gaussians,visible,tile_pairs,renders,frame_min_s,frame_median_s,"
+                               "project_keys_s,sort_s,blend_s,target_s");
+  bench_case(csv, "donut", donut, 1280, 720, reps, 0.5);
   const GaussianCloud big = replicate(donut, 22);
-  bench("1M", big, 1920, 1080, reps, 5.0);
+  bench_case(csv, "1M", big, 1920, 1080, reps, 5.0);
   return 0;
 }

@@ -4,7 +4,7 @@
 // per the file's filters. Each run simulates `--steps` steps from qpos0; the best of `--runs`
 // interleaved runs is reported. Our stepper: SemiImplicitEuler with implicit joint damping (what MuJoCo's
 // default Euler integrator does) and ImplicitFast. With --profile, the time per phase.
-// Usage: bench_rigid_humanoid [--steps 2000] [--runs 5] [--iterations 50] [--vtol 1e-6] [--profile]
+// Usage: bench_rigid_humanoid [--steps 2000] [--runs 5] [--iterations 50] [--vtol 1e-6] [--profile] [--csv FILE (append)]
 // (--iterations / --vtol: ContactParams::iterations / velocity_tolerance)
 #include <mujoco/mujoco.h>
 
@@ -19,10 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "rigid/contacts.hpp"
 #include "rigid/mjcf_loader.hpp"
 
 using namespace splatsim::rigid;
+namespace bench = splatsim::bench;
 
 namespace {
 
@@ -130,6 +132,7 @@ int main(int argc, char** argv) {
   int steps = 2000, runs = 5, iterations = 50;
   double vtol = -1;
   bool profile = false;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--steps" && i + 1 < argc) steps = std::atoi(argv[++i]);
@@ -137,7 +140,8 @@ int main(int argc, char** argv) {
     else if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (a == "--vtol" && i + 1 < argc) vtol = std::atof(argv[++i]);
     else if (a == "--profile") profile = true;
-    else { std::fprintf(stderr, "usage: %s [--steps N] [--runs N] [--iterations N] [--vtol V] [--profile]\n", argv[0]); return 2; }
+    else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
+    else { std::fprintf(stderr, "usage: %s [--steps N] [--runs N] [--iterations N] [--vtol V] [--profile] [--csv FILE]\n", argv[0]); return 2; }
   }
   const std::string path = std::string(SPLATSIM_BENCH_SHARED_DIR) + "/data/robots/mujoco_humanoid/humanoid.xml";
   const ArticulationModel m = load_mjcf(path).model;
@@ -168,5 +172,12 @@ int main(int argc, char** argv) {
   }
   std::printf("%d humanoids on %d threads (total steps/s): MuJoCo %.0f, implicit-fast %.0f (%.2fx MuJoCo; %.2fx our 1-thread rate)\n",
               threads, threads, pm, po, po / pm, po / imp.steps_per_s);
+  bench::CsvRows csv(csv_path, "run,engine,humanoids,threads,steps_per_s,contacts_per_step,pgs_sweeps_per_step,vs_mujoco");
+  csv.row("\"MuJoCo 2.2.2 mj_step\"", "mujoco", 1, 1, mj.steps_per_s, mj.contacts, "", 1.0);
+  csv.row("\"semi-implicit Euler + implicit joint damping\"", "splatsim", 1, 1, se.steps_per_s, se.contacts, se.sweeps,
+          se.steps_per_s / mj.steps_per_s);
+  csv.row("implicit-fast", "splatsim", 1, 1, imp.steps_per_s, imp.contacts, imp.sweeps, imp.steps_per_s / mj.steps_per_s);
+  csv.row("\"MuJoCo 2.2.2 mj_step\"", "mujoco", threads, threads, pm, "", "", 1.0);
+  csv.row("implicit-fast", "splatsim", threads, threads, po, "", "", po / pm);
   return 0;
 }

@@ -3,8 +3,9 @@
 // load (assimp + validation), BVH build (Embree + winding-number tree), distances (Embree
 // closest point at every node), signs (fast generalized winding number), copy to the device.
 // Target: under 5 s on 2 threads (OMP_NUM_THREADS=2).
-// Usage: bench_sdf_bake [--mesh PATH] [--resolution 128] [--beta 2] [--rays] [--repeat 1]
+// Usage: bench_sdf_bake [--mesh PATH] [--resolution 128] [--beta 2] [--rays] [--repeat 1] [--csv FILE (append)]
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -12,6 +13,7 @@
 
 #include <Kokkos_Core.hpp>
 
+#include "bench_csv.hpp"
 #include "assets/mesh.hpp"
 #include "assets/sdf_bake.hpp"
 #include "backends/embree/embree_scene.hpp"
@@ -28,6 +30,7 @@ int main(int argc, char** argv) {
   SdfBakeOptions o;
   o.resolution = 128;
   int repeat = 1;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--mesh" && i + 1 < argc) mesh = argv[++i];
@@ -35,10 +38,12 @@ int main(int argc, char** argv) {
     else if (a == "--beta" && i + 1 < argc) o.winding_beta = std::atof(argv[++i]);
     else if (a == "--rays") o.sign = SdfSignMethod::RayVote;
     else if (a == "--repeat" && i + 1 < argc) repeat = std::atoi(argv[++i]);
+    else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
   }
   std::printf("bench_sdf_bake: %s, resolution %d, %d host threads (%s), sign %s\n", mesh.c_str(), o.resolution,
               Kokkos::DefaultHostExecutionSpace().concurrency(), Kokkos::DefaultHostExecutionSpace::name(),
               o.sign == SdfSignMethod::WindingNumber ? "winding number" : "7-ray vote");
+  bench::CsvRows csv(csv_path, "mesh,sign,resolution,threads,nodes,faces,load_s,bvh_s,distance_s,sign_s,copy_s,total_s");
   for (int r = 0; r < repeat; ++r) {
     const double t0 = now_s();
     const LoadedMesh lm = load_mesh(mesh);
@@ -60,6 +65,9 @@ int main(int argc, char** argv) {
     std::printf("signs       %8.3f s  (%.2f M nodes/s)\n", b.stats.seconds_sign, 1e-6 * b.stats.nodes / b.stats.seconds_sign);
     std::printf("copy        %8.3f s\n", b.stats.seconds_copy);
     std::printf("total       %8.3f s  (bake without load %.3f s; target < 5 s)\n", total, total - t_load);
+    csv.row(std::filesystem::path(mesh).filename().string(), o.sign == SdfSignMethod::WindingNumber ? "winding" : "rays",
+            o.resolution, Kokkos::DefaultHostExecutionSpace().concurrency(), b.stats.nodes, lm.mesh.faces.size(), t_load,
+            t_embree + b.stats.seconds_bvh, b.stats.seconds_distance, b.stats.seconds_sign, b.stats.seconds_copy, total);
   }
   return 0;
 }

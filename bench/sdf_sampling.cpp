@@ -2,7 +2,7 @@
 // capsule on the device) and, for reference, the analytic capsule itself; distance only and
 // distance + normal; queries in particle order (points sorted by cell, ~8 per cell of a grid
 // filling 80% of the SDF box) and in random order. Median of runs, Real = double queries.
-// Usage: bench_sdf_sampling [--n 10000000] [--res 128] [--runs 5]
+// Usage: bench_sdf_sampling [--n 10000000] [--res 128] [--runs 5] [--csv FILE (append)]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "backends/exec_space.hpp"
 #include "geometry/sdf_factory.hpp"
 
@@ -104,10 +105,12 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   long n = 10000000;
   int res = 128, runs = 5;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--n") && i + 1 < argc) n = std::stol(argv[++i]);
     else if (!std::strcmp(argv[i], "--res") && i + 1 < argc) res = std::stoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::stoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
   }
   // Capsule of radius 0.2, half length 0.2, tilted about x by 0.5 rad, so the field varies on all axes.
   const double c = std::cos(0.5), sn = std::sin(0.5);
@@ -122,6 +125,7 @@ int main(int argc, char** argv) {
               exec_space_name(), ExecSpace().concurrency(), n, res, res * double(res) * res * 4 / (1 << 20), bake_s,
               runs);
   std::printf("%-9s %-16s %-15s %14s %22s\n", "sampler", "query", "order", "median Msam/s", "range Msam/s");
+  bench::CsvRows csv(csv_path, "sampler,query,order,threads,queries,grid_res,runs,median_msamples_per_s,min_msamples_per_s,max_msamples_per_s");
   for (bool random : {false, true}) {
     const Points x = make_points(n, random);
     struct Row {
@@ -145,6 +149,8 @@ int main(int argc, char** argv) {
       std::printf("%-9s %-16s %-15s %14.1f %10.1f..%-10.1f  (checksum %.6e)\n", r.name,
                   r.normal ? "distance+normal" : "distance", random ? "random" : "particle order",
                   rates[rates.size() / 2], rates.front(), rates.back(), checksum / runs / n);
+      csv.row(r.name, r.normal ? "distance+normal" : "distance", random ? "random" : "particle order", bench::threads(), n,
+              res, runs, rates[rates.size() / 2], rates.front(), rates.back());
     }
   }
   return 0;

@@ -7,13 +7,14 @@
 // `warmup` substeps from the start of the release. Besides the wall time it prints the process's
 // CPU time per substep (all threads together): on a machine shared with other jobs, the 1-thread
 // CPU time is the steadier figure for comparing two versions.
-// Usage: bench_sph_dambreak [r] [steps] [warmup]
+// Usage: bench_sph_dambreak [r] [steps] [warmup] [CSV_FILE (append one row per method)]
 #include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
+#include "bench_csv.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
 #include "solvers/sph/sph_solver.hpp"
@@ -40,6 +41,8 @@ int main(int argc, char** argv) {
   const double r = argc > 1 ? std::atof(argv[1]) : 0.0064;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 50;
   const int warmup = argc > 3 ? std::atoi(argv[3]) : 10;
+  bench::CsvRows csv(argc > 4 ? argv[4] : "", "method,threads,particles,substeps,ms_per_substep,cpu_ms_per_substep,"
+                                             "particle_steps_per_s,mean_dt_s,divergence_iterations,density_iterations");
   std::printf("bench_sph_dambreak: r = %.4g m, %d threads (%s), %d substeps after %d\n", r, ExecSpace().concurrency(),
               exec_space_name(), steps, warmup);
   for (const std::string method : {"dfsph", "wcsph"}) {
@@ -69,6 +72,10 @@ int main(int argc, char** argv) {
                   double(c.divergence_iterations - c0.divergence_iterations) / steps,
                   double(c.density_iterations - c0.density_iterations) / steps);
     std::printf("\n");
+    const bool df = method == "dfsph";
+    csv.row(method, bench::threads(), s.particle_count(), steps, 1e3 * wall / steps, 1e3 * cpu / steps, n * steps / wall,
+            (world.time() - t0) / steps, df ? double(c.divergence_iterations - c0.divergence_iterations) / steps : 0.0,
+            df ? double(c.density_iterations - c0.density_iterations) / steps : 0.0);
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 // Poisson-disk sampling), with the peak memory of that pipeline against file size + particles.
 // Usage: bench_splat_fill [--copies 22] [--dx 0.007] [--ply SRC] [--tmp PATH] [--ghost SPACING]
 //                         [--threshold 0.3] [--floor 0.5] [--max-radius 4]   (FillOptions)
+//                         [--csv FILE]  (append one row per stage)
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "backends/exec_space.hpp"
 #include "io/ply_gaussians.hpp"
 #include "splat/fill.hpp"
@@ -106,8 +108,10 @@ int main(int argc, char** argv) {
   double threshold = defaults.threshold, floor_cells = defaults.sigma_floor_cells, max_radius = defaults.max_radius_cells;
   std::string src = std::string(SPLATSIM_BENCH_SHARED_DIR) + "/data/gs/gshairlod_donut_fused.ply";
   std::string tmp = (std::filesystem::temp_directory_path() / ("splatsim_bench_fill_" + std::to_string(getpid()) + ".ply")).string();
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--copies") && i + 1 < argc) copies = std::stoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--copies") && i + 1 < argc) copies = std::stoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--dx") && i + 1 < argc) dx = std::stod(argv[++i]);
     else if (!std::strcmp(argv[i], "--ply") && i + 1 < argc) src = argv[++i];
     else if (!std::strcmp(argv[i], "--tmp") && i + 1 < argc) tmp = argv[++i];
@@ -193,5 +197,15 @@ int main(int argc, char** argv) {
   std::printf("%-44s %10.1f\n", "target: 3 x file + particle state", 3 * file_mib + state_mib);
   const double used = pipeline_peak > 0 ? pipeline_peak : maxrss_mib();
   std::printf("peak / (file + particle state) = %.2f\n", used / (file_mib + state_mib));
+  bench::CsvRows csv(csv_path, "stage,seconds,target_s,gaussians,particles,threads,peak_rss_mib");
+  const std::size_t particles = f.real_count + f.ghost_count;
+  const std::pair<const char*, double> stages[] = {
+      {"read .ply", t_read}, {"select (box)", t_select}, {"fill: bounds + upload", f.timings.bounds + f.timings.upload},
+      {"fill: opacity field", f.timings.field}, {"fill: inside + cavities", f.timings.inside},
+      {"fill: Poisson-disk sampling", f.timings.sampling}, {"fill: ghosts", f.timings.ghosts},
+      {"fill: download", f.timings.download}, {"fill total", f.timings.total}};
+  for (const auto& [stage, sec] : stages)
+    csv.row(std::string("\"") + stage + "\"", sec, !std::strcmp(stage, "read .ply") ? 2.0 : !std::strcmp(stage, "fill total") ? 20.0 : 0.0,
+            idx.size(), particles, bench::threads(), used);
   return 0;
 }
