@@ -12,7 +12,7 @@
 //         |V / V0 - 1| of the total tet volume at the end (and the worst over the run, sampled
 //         after every step, untimed).
 // Each step is timed around project + check (fenced), after 3 warm-up steps. One row per case is
-// appended to --csv FILE (header written when the file is new). Run with OMP_NUM_THREADS=2 or 1.
+// appended to --csv FILE (bench_csv.hpp: header written when the file is new, checked otherwise). Run with OMP_NUM_THREADS=2 or 1.
 // Usage: bench_xpbd_bodies [--case pbf|tets|all] [--steps N (default pbf 20, tets 100)] [--csv FILE]
 //          [--substeps S] [--iterations I] [--dt 0.005] [--poisson 0.5 (tets)]
 //          [--fluid-res 40x50x50] [--verbose 1 (pbf: max speed and bounding box after each step)]
@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "solvers/xpbd/xpbd_solver.hpp"
 
 using namespace splatsim;
@@ -181,28 +182,15 @@ Row run_tets(const Options& o) {
   return row;
 }
 
-void report(const Options& o, const Row& r) {
-  const int threads = ExecSpace().concurrency();
+void report(bench::CsvRows& csv, const Row& r) {
+  const int threads = bench::threads();
   const double per_s = 1000.0 / r.ms;
   const double elem_steps = double(r.elements) * per_s;
   const double particle_substeps = double(r.particles) * r.substeps * per_s;
   std::printf("%s: %.2f ms per step (median %.2f, min %.2f), %.3e %s-steps/s, %.3e particle-substeps/s (%d substeps x %d iterations, %d threads)\n",
               r.name.c_str(), r.ms, r.median_ms, r.min_ms, elem_steps, r.kind.c_str(), particle_substeps, r.substeps, r.iterations, threads);
-  if (o.csv.empty()) return;
-  std::FILE* probe = std::fopen(o.csv.c_str(), "r");
-  const bool fresh = probe == nullptr;
-  if (probe) std::fclose(probe);
-  std::FILE* f = std::fopen(o.csv.c_str(), "a");
-  if (!f) {
-    std::fprintf(stderr, "bench_xpbd_bodies: cannot write %s\n", o.csv.c_str());
-    return;
-  }
-  if (fresh)
-    std::fprintf(f, "case,elements,element_kind,particles,substeps,iterations,threads,ms_per_step,elements_steps_per_s,"
-                    "particle_substeps_per_s,error_name,error\n");
-  std::fprintf(f, "%s,%ld,%s,%ld,%d,%d,%d,%.3f,%.4e,%.4e,%s,%.4e\n", r.name.c_str(), r.elements, r.kind.c_str(), r.particles,
-               r.substeps, r.iterations, threads, r.ms, elem_steps, particle_substeps, r.error_name.c_str(), r.error);
-  std::fclose(f);
+  csv.row(r.name, r.elements, r.kind, r.particles, r.substeps, r.iterations, threads, r.ms, elem_steps, particle_substeps, r.error_name,
+          r.error);
 }
 
 }  // namespace
@@ -226,10 +214,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("# XPBD bodies: steps of %.4f s, %s with %d threads\n", o.dt, exec_space_name(), ExecSpace().concurrency());
+  bench::CsvRows csv(o.csv, "case,elements,element_kind,particles,substeps,iterations,threads,ms_per_step,elements_steps_per_s,"
+                            "particle_substeps_per_s,error_name,error");
   try {
-    if (o.which != "tets") report(o, run_pbf(o));
+    if (o.which != "tets") report(csv, run_pbf(o));
     std::fflush(stdout);
-    if (o.which != "pbf") report(o, run_tets(o));
+    if (o.which != "pbf") report(csv, run_tets(o));
   } catch (const NumericalError& e) {
     std::printf("diverged: %s\n", e.what());
     return 3;
