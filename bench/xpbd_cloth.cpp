@@ -9,6 +9,7 @@
 // (Pinned at two corners with dt = 1/60 s, 5 x 1 sweeps cannot carry the corner loads of 40k
 // particles: the corner links stretch without bound and the strain guard stops the run.)
 // Usage: bench_xpbd_cloth [--n 200] [--steps 100] [--substeps 5] [--dt 0.0016667] [--bending 1e-2 (compliance, 1/(N m))]
+//        [--csv FILE (append one row per method)]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_csv.hpp"
 #include "geometry/sdf_factory.hpp"
 #include "solvers/xpbd/xpbd_solver.hpp"
 
@@ -102,16 +104,20 @@ int main(int argc, char** argv) {
   int n = 200, steps = 100, substeps = 5;
   double bending = 1e-2;  // 1/(N m)
   double dt = 1.0 / 600;  // s
+  std::string csv_path;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--n")) n = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--substeps")) substeps = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--bending")) bending = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--dt")) dt = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--csv")) csv_path = argv[i + 1];
   }
   std::printf("# XPBD cloth %d x %d particles onto a sphere, %d substeps x 1 iteration per step of %.5f s, %d steps, %s with %d threads\n",
               n, n, substeps, dt, steps, exec_space_name(), ExecSpace().concurrency());
   std::printf("parallel,constraints,distance_colours,bending_colours,mean_ms_per_step,median_ms_per_step,min_ms_per_step,mean_strain,max_strain\n");
+  bench::CsvRows csv(csv_path, "parallel,threads,particles,constraints,distance_colours,bending_colours,mean_ms_per_step,"
+                               "median_ms_per_step,min_ms_per_step,mean_strain,max_strain,target_ms");
   for (bool jacobi : {false, true}) {
     const Result r = run(n, steps, substeps, dt, jacobi, bending);
     if (!r.failure.empty()) {
@@ -121,6 +127,8 @@ int main(int argc, char** argv) {
     }
     std::printf("%s,%d,%d,%d,%.2f,%.2f,%.2f,%.2e,%.2e\n", jacobi ? "jacobi" : "colouring", r.constraints, r.distance_colours,
                 r.bending_colours, r.mean_ms, r.median_ms, r.min_ms, r.strain, r.max_strain);
+    csv.row(jacobi ? "jacobi" : "colouring", bench::threads(), n * n, r.constraints, r.distance_colours, r.bending_colours,
+            r.mean_ms, r.median_ms, r.min_ms, r.strain, r.max_strain, n == 200 ? 28.0 : 0.0);
     std::fflush(stdout);
   }
   return 0;

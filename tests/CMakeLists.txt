@@ -88,3 +88,10 @@ foreach(_t test_rigid_mujoco test_rigid_urdf test_rigid_integrators test_rigid_s
     target_link_libraries(${_t} PRIVATE ${SPLATSIM_MUJOCO_LIB})
   endif()
 endforeach()
+
+# Every figure in docs/ is what its CSV draws now (scripts/plot_docs.py --check with Debian's
+# python3-matplotlib, which scripts/setup.sh installs): a CSV changed without its PNG, a CSV
+# without a figure or a figure no page shows fails.
+add_test(NAME docs_plots COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_docs.py --check
+         --docs ${PROJECT_SOURCE_DIR}/docs)
+set_tests_properties(docs_plots PROPERTIES TIMEOUT 300)
