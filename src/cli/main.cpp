@@ -126,7 +126,11 @@ int main(int argc, char** argv) {
   bool no_video = false;
   CLI::App* render = app.add_subcommand(
       "render", "Rasterize a run's frames (3D Gaussian Splatting) to RUN_DIR/preview/frame_*.png and preview.mp4 (with ffmpeg)");
-  render->add_option("run_dir", preview.run_dir, "Output folder of splatsim run")->required();
+  render->add_option("run_dir", preview.run_dir, "Output folder of splatsim run, or one splat .ply file")->required();
+  render->add_option("--orbit", preview.orbit,
+                     "N views of the first frame (or the .ply), the camera turned once about its up axis through the "
+                     "look-at point");
+  render->add_option("--out", preview.out_dir, "Folder for the PNGs and the video (default RUN_DIR/preview, or SPLAT_preview/)");
   render->add_option("--camera", preview.camera,
                      "px,py,pz,lx,ly,lz[,fov_deg]: camera position and look-at point (m), vertical field of view (degrees); "
                      "default: the scene's [camera], else framed on the Gaussians");

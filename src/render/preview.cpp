@@ -111,21 +111,46 @@ PreviewCamera preview_camera(const std::string& run_dir, const std::string& scen
   return c;
 }
 
+CameraSpec orbit_view(const CameraSpec& start, int k, int n) {
+  const double a = 2.0 * 3.14159265358979323846 * k / n, c = std::cos(a), s = std::sin(a);
+  Vec3d u = start.up;
+  const double len = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (int i = 0; i < 3; ++i) u[i] /= len;
+  Vec3d d;
+  for (int i = 0; i < 3; ++i) d[i] = start.position[i] - start.look_at[i];
+  const double ud = u[0] * d[0] + u[1] * d[1] + u[2] * d[2];
+  const Vec3d cross{u[1] * d[2] - u[2] * d[1], u[2] * d[0] - u[0] * d[2], u[0] * d[1] - u[1] * d[0]};
+  CameraSpec v = start;
+  for (int i = 0; i < 3; ++i) v.position[i] = start.look_at[i] + d[i] * c + cross[i] * s + u[i] * ud * (1 - c);
+  return v;
+}
+
 PreviewResult render_preview(const PreviewOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const fs::path run(opt.run_dir);
-  const fs::path ply = run / "ply";
-  if (!fs::is_directory(ply)) throw InputError(opt.run_dir + ": no ply/ folder (not the output folder of splatsim run?)");
+  // A run folder (its ply/frame_*.ply over ply/static.ply), or one splat .ply file.
+  const bool single = fs::is_regular_file(run) && run.extension() == ".ply";
+  const fs::path ply = single ? run.parent_path() : run / "ply";
   std::vector<fs::path> frames;
-  for (const auto& e : fs::directory_iterator(ply)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_regular_file() && name.rfind("frame_", 0) == 0 && e.path().extension() == ".ply") frames.push_back(e.path());
+  if (single) {
+    frames.push_back(run);
+  } else {
+    if (!fs::is_directory(ply))
+      throw InputError(opt.run_dir + ": neither a .ply file nor the output folder of splatsim run (no ply/ folder)");
+    for (const auto& e : fs::directory_iterator(ply)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_regular_file() && name.rfind("frame_", 0) == 0 && e.path().extension() == ".ply") frames.push_back(e.path());
+    }
+    std::sort(frames.begin(), frames.end());
+    if (frames.empty()) throw InputError(ply.string() + ": no frame_*.ply files");
   }
-  std::sort(frames.begin(), frames.end());
-  if (frames.empty()) throw InputError(ply.string() + ": no frame_*.ply files");
+  if (opt.orbit < 0 || opt.orbit > 100000) throw InputError("--orbit: want a number of views in [1, 100000]");
+  if (opt.orbit > 0) frames.resize(1);  // an orbit turns the camera about the first frame
 
   Scene scene;
-  const bool have_scene = resolve_scene(opt.run_dir, opt.scene_path, opt.warnings, scene);
+  const bool have_scene =
+      single ? (!opt.scene_path.empty() && (scene = load_scene(opt.scene_path), true))
+             : resolve_scene(opt.run_dir, opt.scene_path, opt.warnings, scene);
   PreviewResult r;
   CameraSpec cam = have_scene ? camera_spec(scene) : CameraSpec{};
   if (opt.width > 0) cam.width = opt.width;
@@ -134,14 +159,16 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   r.fps = have_scene ? scene.sim.fps / std::max(scene.output.every, 1) : 30.0;
 
   // Frames are written in the capture's frame; the camera is in the simulation's ([splat] transform).
-  const SplatTransform tf = have_scene ? splat_transform_of(scene.splat) : SplatTransform{};
+  const SplatTransform tf = have_scene && !single ? splat_transform_of(scene.splat) : SplatTransform{};
   GaussianCloud background;
-  const bool has_static = fs::exists(ply / "static.ply");
+  const bool has_static = !single && fs::exists(ply / "static.ply");
   if (has_static) {
     background = read_gaussian_ply((ply / "static.ply").string());
     to_simulation_frame(background, tf);
   }
-  const fs::path out = run / "preview";
+  const fs::path out = !opt.out_dir.empty() ? fs::path(opt.out_dir)
+                       : single            ? run.parent_path() / (run.stem().string() + "_preview")
+                                           : run / "preview";
   fs::create_directories(out);
   // PNGs of an earlier render (a longer run in the same folder) would end up in the video.
   for (const auto& e : fs::directory_iterator(out)) {
@@ -153,7 +180,9 @@ PreviewResult render_preview(const PreviewOptions& opt) {
   SplatRasterizer raster;
   const float black[3] = {0, 0, 0};
   double render_s = 0;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
+  const std::size_t views = opt.orbit > 0 ? static_cast<std::size_t>(opt.orbit) : frames.size();
+  GaussianCloud moving;
+  for (std::size_t i = 0; i < views; ++i) {
     const auto f0 = std::chrono::steady_clock::now();
     auto lap = [](std::chrono::steady_clock::time_point& t) {
       const auto n = std::chrono::steady_clock::now();
@@ -162,24 +191,29 @@ PreviewResult render_preview(const PreviewOptions& opt) {
       return d;
     };
     auto t = f0;
-    GaussianCloud moving = read_gaussian_ply(frames[i].string());
-    to_simulation_frame(moving, tf);
+    if (opt.orbit == 0 || i == 0) {  // an orbit reads and uploads its one frame once
+      moving = read_gaussian_ply(frames[opt.orbit > 0 ? 0 : i].string());
+      to_simulation_frame(moving, tf);
+    }
     const double read_s = lap(t);
     std::vector<const GaussianCloud*> clouds;
     if (has_static) clouds.push_back(&background);
     clouds.push_back(&moving);
     if (i == 0 && !cam.has_position) cam = frame_on_bounds(cam, clouds);
-    raster.upload(clouds);
-    const RenderedImage img = raster.render(make_pinhole(cam), black);
+    if (opt.orbit == 0 || i == 0) raster.upload(clouds);
+    const CameraSpec view = opt.orbit > 0 ? orbit_view(cam, static_cast<int>(i), opt.orbit) : cam;
+    const RenderedImage img = raster.render(make_pinhole(view), black);
     const double raster_s = lap(t);
-    const fs::path png = out / (frames[i].stem().string() + ".png");
+    char orbit_name[32];
+    std::snprintf(orbit_name, sizeof orbit_name, "frame_%05zu", i);
+    const fs::path png = out / ((opt.orbit > 0 || single ? std::string(orbit_name) : frames[i].stem().string()) + ".png");
     write_png_rgb8(png.string(), img.width, img.height, to_rgb8(img.rgb));
     const double png_s = lap(t);
     ++r.frames;
     render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
     if (opt.progress) {
-      const double eta = render_s / r.frames * static_cast<double>(frames.size() - r.frames);
-      *opt.progress << "render " << r.frames << "/" << frames.size() << "  " << img.width << "x" << img.height << "  "
+      const double eta = render_s / r.frames * static_cast<double>(views - r.frames);
+      *opt.progress << "render " << r.frames << "/" << views << "  " << img.width << "x" << img.height << "  "
                     << raster.stats().gaussians << " Gaussians  " << std::fixed << std::setprecision(2)
                     << render_s / r.frames << " s/frame (this one: read " << read_s << ", render " << raster_s
                     << ", png " << png_s << ")  ETA " << std::setprecision(1) << eta << " s\n"

@@ -25,6 +25,7 @@
 #include "io/ply_gaussians.hpp"
 #include "render/camera.hpp"
 #include "render/camera_keys.hpp"
+#include "render/preview.hpp"
 #include "scene/keys.hpp"
 #include "scene/scene.hpp"
 #include "render/splat_rasterizer.hpp"
@@ -274,4 +275,43 @@ TEST(Render, CameraTableParsesAndRejectsBadValues) {
       EXPECT_NE(std::string(e.what()).find("camera."), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(Render, OrbitViewsTurnAboutUpAtTheSameDistanceAndHeight) {
+  CameraSpec start;
+  start.position = {1.0, -1.5, 0.8};
+  start.look_at = {0.1, 0.2, 0.3};
+  start.up = {0, 0, 2};  // any length
+  start.has_position = true;
+  const double dx = 0.9, dy = -1.7;  // horizontal offset of the start
+  for (int k = 0; k <= 8; ++k) {
+    const CameraSpec v = orbit_view(start, k, 8);
+    const double ex = v.position[0] - 0.1, ey = v.position[1] - 0.2;
+    EXPECT_NEAR(v.position[2], 0.8, 1e-12) << k;                                // height kept
+    EXPECT_NEAR(ex * ex + ey * ey, dx * dx + dy * dy, 1e-12) << k;              // distance kept
+    const double a = 2 * M_PI * k / 8;                                           // counter-clockwise about +z
+    EXPECT_NEAR(ex, dx * std::cos(a) - dy * std::sin(a), 1e-12) << k;
+    EXPECT_NEAR(ey, dx * std::sin(a) + dy * std::cos(a), 1e-12) << k;
+    EXPECT_EQ(v.look_at[0], start.look_at[0]);
+  }
+}
+
+TEST(Render, CliRendersOneSplatFileAndItsOrbit) {
+  const fs::path dir = fs::temp_directory_path() / ("splatsim_orbit_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::copy_file(kDonut, dir / "donut.ply");
+  const std::string exe = std::string("OMP_NUM_THREADS=2 ") + SPLATSIM_EXE + " render " + (dir / "donut.ply").string() +
+                          " --size 160x120 --no-video --quiet";
+  ASSERT_EQ(run(exe + " > /dev/null"), 0);
+  const std::string still = slurp(dir / "donut_preview" / "frame_00000.png");
+  ASSERT_GT(still.size(), 500u);
+  ASSERT_EQ(run(exe + " --orbit 4 --out " + (dir / "orbit").string() + " > /dev/null"), 0);
+  std::vector<std::string> views;
+  for (int k = 0; k < 4; ++k) views.push_back(slurp(dir / "orbit" / ("frame_0000" + std::to_string(k) + ".png")));
+  EXPECT_FALSE(fs::exists(dir / "orbit" / "frame_00004.png"));
+  EXPECT_TRUE(views[0] == still) << "the orbit's first view is not the still render";
+  for (int k = 1; k < 4; ++k) EXPECT_FALSE(views[k] == views[0]) << "view " << k << " looks like view 0";
+  EXPECT_EQ(run(exe + " --orbit -3 > /dev/null 2>&1"), 2);
+  fs::remove_all(dir);
 }
