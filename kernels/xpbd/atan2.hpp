@@ -1,11 +1,22 @@
 #pragma once
 // atan2 for device code, as a branch-light rational approximation (Cephes atan: range reduction to
-// |x| <= 0.66 about 0, pi/4 and pi/2, a (4, 5) rational in x^2; within 4.5e-16 rad of the C library atan2,
-// tests/host/test_xpbd_constraints.cpp). About 5x faster than the library call, and the same on
-// every backend (kmath has no atan2 yet).
+// |x| <= 0.66 about 0, pi/4 and pi/2, a (4, 5) rational in x^2; for |x| < 0.1 a Taylor polynomial
+// without division; within 4.5e-16 rad of the C library atan2, tests/host/test_xpbd_constraints.cpp).
+// About 5x faster than the library call, and the same on every backend (kmath has no atan2 yet).
 #include "backends/kokkos_compat.hpp"
 
 namespace splatsim::xpbd::detail {
+
+// atan(t) for |t| < 0.1: the Taylor series to t^15, truncation below |t| t^16 / 17 < 6e-19 |t|;
+// no division, Estrin's scheme keeps the dependency chain short.
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION T atan_small(T t) {
+  const T z = t * t;
+  const T z2 = z * z, z4 = z2 * z2;
+  const T q = (T(-1.0 / 3) + T(1.0 / 5) * z) + z2 * (T(-1.0 / 7) + T(1.0 / 9) * z) +
+              z4 * ((T(-1.0 / 11) + T(1.0 / 13) * z) + z2 * T(-1.0 / 15));
+  return t + t * (z * q);
+}
 
 template <class T>
 KOKKOS_INLINE_FUNCTION T atan_cephes(T x) {
@@ -28,6 +39,7 @@ KOKKOS_INLINE_FUNCTION T atan_cephes(T x) {
     x = (x - T(1)) / (x + T(1));
   }
   const T z = x * x;
+  if (y == T(0) && x < T(0.1)) return sign * atan_small(x);  // a bending constraint near its rest angle: the common case
   const T r = z * ((((P0 * z + P1) * z + P2) * z + P3) * z + P4) / (((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4);
   return sign * (y + (x * r + x + extra));
 }

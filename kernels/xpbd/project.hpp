@@ -20,6 +20,17 @@
 
 namespace splatsim::xpbd {
 
+// C::fused_step: the type supplies step(p, params, w, alpha~, lambda, dlambda, dx), the update below
+// computed its own cheaper way (distance.hpp, dihedral_bending.hpp: one division, no gradients formed).
+template <class C, class = void>
+struct has_fused_step {
+  static constexpr bool value = false;
+};
+template <class C>
+struct has_fused_step<C, decltype(void(C::fused_step))> {
+  static constexpr bool value = C::fused_step;
+};
+
 template <class C, class T, class XV, class IV, class PV>
 KOKKOS_INLINE_FUNCTION void gather(const XV& x, const IV& idx, const PV& params, int c, Vec3<T>* p, T* prm) {
   for (int k = 0; k < C::arity; ++k) p[k] = load3<T>(x, idx(c, k));
@@ -38,7 +49,12 @@ KOKKOS_INLINE_FUNCTION bool corrections(const XV& x, const WV& w, const IV& idx,
   gather<C, T>(x, idx, params, c, p, prm);
   T wi[C::arity];
   for (int k = 0; k < C::arity; ++k) wi[k] = w(idx(c, k));
-  if constexpr (C::rows == 1) {
+  if constexpr (has_fused_step<C>::value) {
+    const T lam = accumulate ? lambda(c, 0) : T(0);
+    T dl;
+    if (!C::step(p, prm, wi, compliance(c, 0) * inv_h2, lam, dl, dx)) return false;
+    lambda(c, 0) = lam + dl;
+  } else if constexpr (C::rows == 1) {
     Vec3<T> g[C::arity];
     const T value = C::evaluate(p, prm, g);
     const T at = compliance(c, 0) * inv_h2;

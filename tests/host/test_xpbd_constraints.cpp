@@ -2,11 +2,12 @@
 // compliant distance constraint (alpha m g, whatever the iteration count and step; plain PBD's
 // depends on both, exactly as k = w / (w + alpha~) per iteration predicts), the period of a rigid
 // pendulum (complete elliptic integral), the dihedral bending gradient against finite
-// differences.
+// differences, the fused (gradient-free) XPBD steps of bending and distance against the generic update.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "solvers/xpbd/xpbd_solver.hpp"
 
@@ -199,10 +200,71 @@ TEST(XpbdBending, DeviceAtan2MatchesTheLibraryToRoundOff) {
   for (int i = 0; i < 200000; ++i) {
     const double y = next() * std::pow(10.0, 3 * next()), x = next() * std::pow(10.0, 3 * next());
     worst = std::max(worst, std::fabs(xpbd::detail::atan2(y, x) - std::atan2(y, x)));
+    const double small = 0.12 * next() * x;  // |y / x| < 0.12: the Taylor branch and its edge
+    worst = std::max(worst, std::fabs(xpbd::detail::atan2(small, x) - std::atan2(small, x)));
   }
   for (double y : {0.0, 1.0, -1.0})
     for (double x : {0.0, 1.0, -1.0}) worst = std::max(worst, std::fabs(xpbd::detail::atan2(y, x) - std::atan2(y, x)));
   EXPECT_LT(worst, 1e-15);
+}
+
+// C::step (no gradients formed) against dlambda = (-C - at lambda) / (sum w |g|^2 + at),
+// dx_k = w_k dlambda g_k from evaluate's gradients, on random configurations (for bending: bent,
+// folded and nearly flat pairs), kinematic particles, with and without compliance and lambda.
+// Returns the worst relative difference of dlambda and of dx (relative to the largest correction).
+template <class C>
+std::pair<double, double> fused_step_error(const double* prm_of_theta(double, double*)) {
+  unsigned state = 777u;
+  auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return (state >> 8) / double(1u << 24) * 2 - 1;  // in [-1, 1)
+  };
+  double worst_dl = 0, worst_dx = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double scale = std::pow(10.0, -3 + 2 * (next() + 1));  // 1 mm .. 10 m
+    Vec3<double> p[C::arity];
+    for (int k = 0; k < C::arity; ++k) p[k] = vec3(scale * next(), scale * next(), (i % 3 == 0 ? 1e-3 : 1.0) * scale * next());
+    double prm[2];
+    prm_of_theta(i % 4 == 0 ? 0.0 : 3 * next(), prm);
+    if (C::num_params == 1) prm[0] *= scale;  // a rest length
+    double w[C::arity];
+    for (int k = 0; k < C::arity; ++k) w[k] = (i + k) % 5 == 0 ? 0.0 : 1 + next();
+    const double at = i % 2 ? 0.0 : std::fabs(next()) * 1e3, lam = i % 2 ? 0.0 : 1e-3 * next();
+    Vec3<double> g[C::arity], dx[C::arity];
+    const double value = C::template evaluate<double>(p, prm, g);
+    double den = at;
+    for (int k = 0; k < C::arity; ++k) den += w[k] * dot(g[k], g[k]);
+    if (!(den > 0)) continue;
+    double dl = 0;
+    EXPECT_TRUE(C::template step<double>(p, prm, w, at, lam, dl, dx));
+    const double ref = (-value - at * lam) / den;
+    worst_dl = std::max(worst_dl, std::fabs(dl - ref) / std::max(std::fabs(ref), 1e-300));
+    double gmax = 1e-300;
+    for (int k = 0; k < C::arity; ++k) gmax = std::max(gmax, std::sqrt(dot(g[k], g[k])) * w[k] * std::fabs(ref));
+    for (int k = 0; k < C::arity; ++k)
+      for (int a = 0; a < 3; ++a) worst_dx = std::max(worst_dx, std::fabs(dx[k][a] - w[k] * ref * g[k][a]) / gmax);
+  }
+  std::printf("fused %s step: worst relative difference dlambda %.2e, dx %.2e\n", C::name, worst_dl, worst_dx);
+  return {worst_dl, worst_dx};
+}
+
+const double* cos_sin(double theta, double* prm) {
+  prm[0] = std::cos(theta);
+  prm[1] = std::sin(theta);
+  return prm;
+}
+const double* rest_length(double theta, double* prm) {
+  prm[0] = 0.5 + std::fabs(theta);  // times the scale
+  return prm;
+}
+
+TEST(XpbdBending, FusedStepsAreTheGenericXpbdUpdateToRoundOff) {
+  const auto [bend_dl, bend_dx] = fused_step_error<xpbd::DihedralBending>(cos_sin);
+  EXPECT_LT(bend_dl, 1e-11);  // nearly flat wings (1e-3 thin) lose a few digits in both forms
+  EXPECT_LT(bend_dx, 1e-11);
+  const auto [dist_dl, dist_dx] = fused_step_error<xpbd::Distance>(rest_length);
+  EXPECT_LT(dist_dl, 1e-13);
+  EXPECT_LT(dist_dx, 1e-13);
 }
 
 TEST(XpbdBending, CompliantBendingHoldsAFoldedPairAtRestAngle) {
