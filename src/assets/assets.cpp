@@ -76,14 +76,18 @@ void load_meshes(const Scene& scene, Assets& a) {
     if (o.from_splat || o.shape.kind != ShapeKind::Mesh) continue;
     const std::string key = "object[" + std::to_string(i) + "]";
     a.object_meshes[i] = load_placed_mesh(o.shape, o.loc, key);
+    if (const std::string w = mesh_warning(a.object_meshes[i]->report, o.shape.file); !w.empty()) a.warnings.push_back(w);
     const Aabb b = mesh_bounds(a.object_meshes[i]->mesh);
     if (o.solver != "rigid" && !Aabb{scene.domain.min, scene.domain.max}.contains(b))  // rigid bodies need no grid
       throw SceneError(o.loc, key + ".center", "the placed mesh is not inside the domain");
   }
   a.collider_meshes.resize(scene.colliders.size());
   for (std::size_t i = 0; i < scene.colliders.size(); ++i)
-    if (scene.colliders[i].shape.kind == ShapeKind::Mesh)
+    if (scene.colliders[i].shape.kind == ShapeKind::Mesh) {
       a.collider_meshes[i] = load_placed_mesh(scene.colliders[i].shape, scene.colliders[i].loc, "collider[" + std::to_string(i) + "]");
+      if (const std::string w = mesh_warning(a.collider_meshes[i]->report, scene.colliders[i].shape.file); !w.empty())
+        a.warnings.push_back(w);
+    }
 }
 }  // namespace
 

@@ -154,6 +154,12 @@ void analyze_topology(const TriMesh& m, MeshReport& r) {
   r.watertight = !m.faces.empty() && r.boundary_edges == 0 && r.nonmanifold_edges == 0;
 }
 
+std::string mesh_warning(const MeshReport& r, const std::string& what) {
+  if (r.far_vertices_removed == 0) return {};
+  return what + ": " + std::to_string(r.far_vertices_removed) + " vertices with a coordinate beyond 1e6 m dropped, with the " +
+         std::to_string(r.far_faces_removed) + " faces using them";
+}
+
 MeshReport repair_mesh(TriMesh& m, const std::string& what) {
   MeshReport r;
   r.input_vertices = m.vertices.size();
@@ -170,6 +176,31 @@ MeshReport repair_mesh(TriMesh& m, const std::string& what) {
       if (m.faces[i][k] >= m.vertices.size())
         throw InputError(what + ": face " + std::to_string(i) + " uses vertex " + std::to_string(m.faces[i][k]) +
                          " of " + std::to_string(m.vertices.size()));
+
+  // Vertices beyond kFarVertex (1e30 in a file: a stray export value) go with every face using
+  // them: their bounds would make the SDF bake and any grid over the mesh absurd.
+  {
+    std::vector<std::uint32_t> remap(m.vertices.size(), UINT32_MAX);
+    std::vector<std::array<double, 3>> kept;
+    kept.reserve(m.vertices.size());
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+      const auto& v = m.vertices[i];
+      if (std::abs(v[0]) > kFarVertex || std::abs(v[1]) > kFarVertex || std::abs(v[2]) > kFarVertex) continue;
+      remap[i] = std::uint32_t(kept.size());
+      kept.push_back(v);
+    }
+    r.far_vertices_removed = m.vertices.size() - kept.size();
+    if (r.far_vertices_removed > 0) {
+      std::vector<std::array<std::uint32_t, 3>> faces;
+      faces.reserve(m.faces.size());
+      for (const auto& f : m.faces)
+        if (remap[f[0]] != UINT32_MAX && remap[f[1]] != UINT32_MAX && remap[f[2]] != UINT32_MAX)
+          faces.push_back({remap[f[0]], remap[f[1]], remap[f[2]]});
+      r.far_faces_removed = m.faces.size() - faces.size();
+      m.faces.swap(faces);
+      m.vertices.swap(kept);
+    }
+  }
 
   // Weld identical positions.
   {
@@ -238,7 +269,8 @@ MeshReport repair_mesh(TriMesh& m, const std::string& what) {
   }
   if (m.faces.empty())
     throw InputError(what + ": mesh has no faces left after removing " + std::to_string(r.degenerate_removed) +
-                     " degenerate and " + std::to_string(r.duplicate_removed) + " duplicate triangles");
+                     " degenerate and " + std::to_string(r.duplicate_removed) + " duplicate triangles" +
+                     (r.far_faces_removed ? " and " + std::to_string(r.far_faces_removed) + " with vertices beyond 1e6 m" : ""));
 
   // Unused vertices.
   {

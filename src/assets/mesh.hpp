@@ -8,6 +8,9 @@
 //  - no triangles (empty file, points or lines only)      -> InputError "no faces"
 //  - a NaN/Inf vertex coordinate (in the file or after the transform) -> InputError naming it
 //  - a face index out of range                            -> InputError
+//  - a vertex with a coordinate beyond kFarVertex = 1e6 m (in the file or after the transform;
+//    e.g. 1e30, a stray export value) -> dropped with every face using it, counted in
+//    `far_vertices_removed` / `far_faces_removed`; mesh_warning() names both counts
 //  - degenerate triangles (a repeated vertex index, or zero area: |e1 x e2| <= 1e-12 * (longest
 //    edge)^2, i.e. collinear corners)                     -> removed, counted in `degenerate_removed`
 //  - duplicate triangles (same three vertices as an earlier face, either orientation)
@@ -30,6 +33,9 @@
 
 namespace splatsim {
 
+// m: a vertex farther than this along an axis is no part of any scene (see the top of the file).
+constexpr double kFarVertex = 1e6;
+
 struct TriMesh {
   std::vector<std::array<double, 3>> vertices;        // m (after units and transform)
   std::vector<std::array<std::uint32_t, 3>> faces;    // counter-clockwise seen from outside
@@ -43,12 +49,16 @@ struct MeshReport {
   std::size_t degenerate_removed = 0;      // repeated index or zero-area triangles
   std::size_t duplicate_removed = 0;       // same vertex set as an earlier triangle
   std::size_t unused_vertices_removed = 0;
+  std::size_t far_vertices_removed = 0;    // a coordinate beyond kFarVertex
+  std::size_t far_faces_removed = 0;       // faces that used one of them
   std::size_t boundary_edges = 0;          // edges of exactly one triangle (open surface)
   std::size_t nonmanifold_edges = 0;       // edges of three or more triangles
   std::size_t misoriented_edges = 0;       // two-triangle edges walked the same way by both
   bool watertight = false;                 // no boundary, no non-manifold edge (closed 2-manifold)
   // Triangles and vertices removed by the repair.
-  std::size_t repaired() const { return degenerate_removed + duplicate_removed + unused_vertices_removed; }
+  std::size_t repaired() const {
+    return degenerate_removed + duplicate_removed + unused_vertices_removed + far_vertices_removed + far_faces_removed;
+  }
 };
 
 // Placement applied at load: x_out = M * (unit_scale * x_file), M a row-major 4x4 affine
@@ -81,6 +91,10 @@ LoadedMesh load_mesh(const std::string& path, const MeshTransform& xf = {});
 // The validation and repair of load_mesh on a mesh already in memory (welding included);
 // `what` names it in error messages (e.g. the file path).
 MeshReport repair_mesh(TriMesh& mesh, const std::string& what);
+
+// The warning a user should see for this repair (empty: none): vertices beyond kFarVertex
+// dropped, with both counts; `what` names the mesh (its file).
+std::string mesh_warning(const MeshReport& report, const std::string& what);
 
 // Edge topology only (boundary / non-manifold / misoriented edges, watertight).
 void analyze_topology(const TriMesh& mesh, MeshReport& report);

@@ -53,6 +53,8 @@ std::string format_mesh_info(const MeshInfo& i) {
     << (i.volume_exact ? "" : " (approximate: surface not closed)") << "\n";
   s << "repaired: " << r.repaired() << " (degenerate triangles " << r.degenerate_removed << ", duplicate triangles "
     << r.duplicate_removed << ", unused vertices " << r.unused_vertices_removed << ")";
+  if (r.far_vertices_removed)
+    s << "\ndropped: " << r.far_vertices_removed << " vertices beyond 1e6 m and the " << r.far_faces_removed << " faces using them";
   if (r.non_triangles_ignored) s << "\nignored: " << r.non_triangles_ignored << " point/line primitives";
   return s.str();
 }
@@ -75,6 +77,8 @@ std::string mesh_info_json(const MeshInfo& i) {
   j["repaired"] = {{"degenerate_triangles", r.degenerate_removed},
                    {"duplicate_triangles", r.duplicate_removed},
                    {"unused_vertices", r.unused_vertices_removed},
+                   {"far_vertices", r.far_vertices_removed},
+                   {"far_faces", r.far_faces_removed},
                    {"total", r.repaired()}};
   j["input"] = {{"vertices", r.input_vertices},
                 {"faces", r.input_faces},

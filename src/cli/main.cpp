@@ -1,4 +1,5 @@
-// splatsim command line: run, plan, info. Exit codes: 0 ok, 2 bad input, 3 numerical failure.
+// splatsim command line: run, plan, info, render, view. Exit codes: 0 ok, 2 bad input, 3 numerical
+// failure, 4 resource failure (a write refused, memory short), 128 + signal when stopped.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "rigid/robot_info.hpp"
 #include "assets/assets.hpp"
 #include "assets/sdf_cache.hpp"
+#include "plan/memory.hpp"
 #include "plan/plan.hpp"
 #include "scene/scene.hpp"
 #include "render/preview.hpp"
@@ -43,6 +45,10 @@ int cmd_plan(const std::string& scene_path, bool json) {
   const Assets assets = load_assets(scene);
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   const Plan plan = make_plan(scene, SolverRegistry::builtin());
+  // The memory check `run` makes before allocating (exit 4), before the fills below sample.
+  const PlanMemory memory = estimate_plan_memory(scene, assets, plan);
+  const DeviceMemory free = device_memory();
+  check_plan_memory(scene, memory, free);
   // Everything `run` checks before simulating: each planned solver prepares its inputs (robot
   // files, joints, fills) and discards them; bad input exits 2 here as it would there.
   for (const SolverPlan& sp : plan.solvers) {
@@ -50,10 +56,13 @@ int cmd_plan(const std::string& scene_path, bool json) {
     if (info && info->validate)
       for (const std::string& w : info->validate(scene, assets, sp.objects)) std::cerr << "splatsim: warning: " << w << "\n";
   }
-  if (json)
-    std::cout << plan_json(scene, plan, &assets).dump(2) << "\n";
-  else
-    std::cout << plan_text(scene, plan, &assets);
+  if (json) {
+    nlohmann::json j = plan_json(scene, plan, &assets);
+    j["memory"] = plan_memory_json(memory, free);
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << plan_text(scene, plan, &assets) << plan_memory_text(memory, free);
+  }
   return kExitOk;
 }
 
@@ -62,6 +71,7 @@ int cmd_info(const std::string& path, bool json) {
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".toml") return cmd_plan(path, json);  // a scene: its plan and memory estimate
   if (ext == ".ply") {
     try {
       std::vector<std::string> warnings;
@@ -81,6 +91,7 @@ int cmd_info(const std::string& path, bool json) {
     throw InputError(path + ": unsupported file kind '" + ext +
                      "' (splat .ply, a mesh: .obj .stl .ply .gltf .glb .dae, or a robot: .urdf, MJCF .xml)");
   const MeshInfo info = mesh_info(path);
+  if (const std::string w = mesh_warning(info.report, path); !w.empty()) std::cerr << "splatsim: warning: " << w << "\n";
   std::cout << (json ? mesh_info_json(info) : format_mesh_info(info)) << "\n";
   return kExitOk;
 }
@@ -117,7 +128,7 @@ int main(int argc, char** argv) {
   plan->add_flag("--json", json, "Machine-readable output");
 
   CLI::App* info = app.add_subcommand(
-      "info", "Describe a file: a 3DGS .ply (count, SH degree, bounds), a mesh (faces, watertight, volume) or a robot (.urdf, MJCF .xml: joints, masses, shapes, actuators)");
+      "info", "Describe a file: a 3DGS .ply (count, SH degree, bounds), a mesh (faces, watertight, volume), a robot (.urdf, MJCF .xml: joints, masses, shapes, actuators) or a scene (.toml: its plan, as `plan`, with the memory estimate)");
   info->add_option("file", file, "File to describe")->required();
   info->add_flag("--json", json, "Machine-readable output");
 
@@ -194,7 +205,17 @@ int main(int argc, char** argv) {
   } catch (const Interrupted& e) {
     std::cerr << "splatsim: interrupted: " << e.what() << "\n";
     return 128 + e.signal();
+  } catch (const ResourceError& e) {
+    std::cerr << "splatsim: error: " << e.what() << "\n";
+    return kExitResource;
+  } catch (const std::filesystem::filesystem_error& e) {  // its message names the path(s)
+    std::cerr << "splatsim: error: " << e.what() << "\n";
+    return kExitResource;
   } catch (const std::exception& e) {
+    if (is_allocation_failure(e)) {
+      std::cerr << "splatsim: error: " << allocation_failure_message(e) << "\n";
+      return kExitResource;
+    }
     std::cerr << "splatsim: internal error: " << e.what() << "\n";
     return 1;
   }

@@ -1,8 +1,11 @@
 #include "io/atomic_file.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <fstream>
-#include <stdexcept>
+#include <system_error>
+
+#include "common/errors.hpp"
 
 namespace splatsim {
 
@@ -13,13 +16,15 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     out << content;
     out.flush();
     if (!out) {
+      const std::error_code why(errno, std::generic_category());
       std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + tmp);
+      throw ResourceError("cannot write " + path + ": writing " + tmp + " failed: " + why.message());
     }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::error_code why(errno, std::generic_category());
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
+    throw ResourceError("cannot write " + path + ": renaming " + tmp + " failed: " + why.message());
   }
 }
 

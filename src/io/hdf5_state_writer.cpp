@@ -13,6 +13,8 @@
 #include <system_error>
 #include <utility>
 
+#include "common/errors.hpp"
+
 namespace splatsim {
 
 namespace fs = std::filesystem;
@@ -182,7 +184,7 @@ void commit(const std::string& tmp, const std::string& final_path) {
   if (std::rename(tmp.c_str(), final_path.c_str()) != 0) {
     const std::error_code ec(errno, std::generic_category());
     remove_quietly(tmp);
-    throw std::runtime_error("cannot write " + final_path + ": renaming " + tmp +
+    throw ResourceError("cannot write " + final_path + ": renaming " + tmp +
                              " failed: " + ec.message());
   }
 }
@@ -210,7 +212,7 @@ void Hdf5StateWriter::write(const StateFrame& frame) {
   std::error_code ec;
   fs::create_directories(state_dir, ec);
   if (ec) {
-    throw std::runtime_error("cannot write " + final_path + ": cannot create directory " +
+    throw ResourceError("cannot write " + final_path + ": cannot create directory " +
                              state_dir.string() + ": " + ec.message());
   }
 
@@ -285,7 +287,7 @@ void Hdf5StateWriter::write_h5(const StateFrame& frame, const std::string& final
     file.close("closing file");
   } catch (const Hdf5Failure& e) {
     remove_quietly(tmp);
-    throw std::runtime_error("HDF5 error writing " + final_path + ": " + e.what());
+    throw ResourceError("HDF5 error writing " + final_path + ": " + e.what());
   } catch (...) {
     remove_quietly(tmp);
     throw;
@@ -344,8 +346,9 @@ void Hdf5StateWriter::write_xdmf() const {
     if (out) out.write(text.data(), static_cast<std::streamsize>(text.size()));
     if (out) out.close();
     if (!out) {
+      const std::error_code why(errno, std::generic_category());
       remove_quietly(tmp);
-      throw std::runtime_error("cannot write " + final_path + ": writing " + tmp + " failed");
+      throw ResourceError("cannot write " + final_path + ": writing " + tmp + " failed: " + why.message());
     }
   }
   commit(tmp, final_path);

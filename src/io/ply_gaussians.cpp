@@ -35,6 +35,8 @@ constexpr std::size_t kWriteChunkVertices = 1u << 16;  // vertices per fwrite
 constexpr std::size_t kMaxAsciiToken = 256;
 
 [[noreturn]] void fail(const std::string& path, const std::string& why) { throw InputError(path + ": " + why); }
+// Writing: the file system refused (disk full, no folder, no permission): a resource failure.
+[[noreturn]] void fail_write(const std::string& path, const std::string& why) { throw ResourceError(path + ": " + why); }
 
 // a * b in decimal, without overflow (exact below 2^64, else a lower bound message).
 std::string product_string(std::uint64_t a, std::uint64_t b) {
@@ -671,13 +673,13 @@ void write_gaussian_ply(const std::string& path, const GaussianCloud& c) {
 
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) fail(path, "cannot create " + tmp + ": " + std::strerror(errno));
+  if (!f) fail_write(path, "cannot create " + tmp + ": " + std::strerror(errno));
   auto abandon = [&](const std::string& reason) {
     const int err = errno;
     if (f) std::fclose(f);
     f = nullptr;
     std::remove(tmp.c_str());
-    fail(path, reason + (err ? std::string(": ") + std::strerror(err) : std::string()));
+    fail_write(path, reason + (err ? std::string(": ") + std::strerror(err) : std::string()));
   };
   errno = 0;
   if (std::fwrite(header.data(), 1, header.size(), f) != header.size()) abandon("write error in " + tmp);

@@ -119,7 +119,7 @@ class Loader {
     m.body_names.push_back("world");
     m.body_link.push_back(-1);
     bool have_world = false;
-    std::vector<XMLElement*> contacts, actuators;
+    std::vector<XMLElement*> contacts, actuators, keyframes;
     for (XMLElement* e = root->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string t = e->Name();
       if (t == "compiler" || t == "default" || t == "asset") continue;
@@ -132,6 +132,8 @@ class Loader {
       } else if (t == "worldbody") {
         have_world = true;
         parse_children(e, 0, -1, "main", true);
+      } else if (t == "keyframe") {
+        keyframes.push_back(e);
       } else {
         note(t);
       }
@@ -147,6 +149,10 @@ class Loader {
       const auto& fp = free_pose_[static_cast<int>(i)];
       for (int k = 0; k < 7; ++k) m.qpos0[L.qadr + k] = fp[k];
     }
+    for (XMLElement* e : keyframes) parse_keyframes(e);
+    for (const auto& [what, count] : ignored_)
+      res_.unsupported.push_back(what + " (" + std::to_string(count) + " " + what.substr(1, what.find(' ') - 1) +
+                                 (count == 1 ? "" : "s") + ")");
     std::sort(res_.unsupported.begin(), res_.unsupported.end());
     return res_;
   }
@@ -164,6 +170,7 @@ class Loader {
   std::set<std::string> noted_;
   std::map<int, std::vector<double>> free_pose_;
   std::vector<TriMesh> mesh_meshes_;  // the loaded meshes (mass properties), parallel to model.meshes
+  std::map<std::string, int> ignored_;  // "<joint frictionloss>" -> elements that carry it
   MjcfLoadResult res_;
 
   [[noreturn]] void fail(const XMLElement* e, const std::string& msg) const {
@@ -176,6 +183,47 @@ class Loader {
 
   void note(const std::string& tag) {
     if (noted_.insert(tag).second) res_.unsupported.push_back(tag);
+  }
+
+  // Counts element e (of default class cls) when it carries attribute `name`, which this model
+  // ignores though it changes MuJoCo's physics; `unless`: the value (all its numbers) that
+  // changes nothing, e.g. frictionloss 0 (nullptr: any value counts).
+  void ignored(const XMLElement* e, const std::string& cls, const char* name, const char* unless = nullptr) {
+    const char* v = attr(e, cls, name);
+    if (!v) return;
+    if (unless) {
+      const double keep = std::strtod(unless, nullptr);
+      bool all = true;
+      for (double x : nums(e, name, v)) all = all && x == keep;
+      if (all) return;
+    }
+    ++ignored_["<" + std::string(e->Name()) + " " + name + ">"];
+  }
+
+  // <keyframe><key name time qpos qvel act mocap_pos mocap_quat ctrl>: the name and qpos (nq
+  // numbers, absent: the model's reference qpos0; another count is the key's `problem`); the rest
+  // is noted as skipped.
+  void parse_keyframes(XMLElement* k) {
+    const ArticulationModel& m = res_.model;
+    for (XMLElement* e = k->FirstChildElement(); e; e = e->NextSiblingElement()) {
+      if (std::strcmp(e->Name(), "key") != 0) {
+        note(std::string("keyframe/") + e->Name());
+        continue;
+      }
+      MjcfKeyframe key;
+      key.name = e->Attribute("name") ? e->Attribute("name") : "";
+      key.line = e->GetLineNum();
+      key.qpos = m.qpos0;
+      if (const char* q = e->Attribute("qpos")) {
+        key.qpos = nums(e, "qpos", q);
+        if (static_cast<int>(key.qpos.size()) != m.nq)  // an error only for a scene that starts there
+          key.problem = path_ + ": <key> (line " + std::to_string(key.line) + "): qpos has " +
+                        std::to_string(key.qpos.size()) + " numbers, the model's nq is " + std::to_string(m.nq);
+      }
+      for (const char* a : {"qvel", "act", "mocap_pos", "mocap_quat", "ctrl"})
+        if (e->Attribute(a)) note(std::string("keyframe/key ") + a);
+      res_.keyframes.push_back(std::move(key));
+    }
   }
 
   // Replaces every <include file=...> under parent by the included file's children, each
@@ -281,6 +329,7 @@ class Loader {
     } catch (const InputError& err) {
       fail(g, std::string("mesh '") + name + "': " + err.what());
     }
+    if (const std::string w = mesh_warning(lm.report, ma.file); !w.empty()) note(w);
     ShapeMesh sm;
     sm.file = ma.file;
     sm.scale = ma.scale;
@@ -552,6 +601,10 @@ class Loader {
     };
     mask("contype", G.contype);
     mask("conaffinity", G.conaffinity);
+    ignored(g, cls, "condim", "3");
+    ignored(g, cls, "margin", "0");
+    ignored(g, cls, "gap", "0");
+    for (const char* a : {"solref", "solimp"}) ignored(g, cls, a);
     if (G.type == "mesh") {
       const char* mn = attr(g, cls, "mesh");
       if (!mn) fail(g, "mesh geom without attribute 'mesh'");
@@ -685,6 +738,9 @@ class Loader {
             L.axis = (1.0 / norm(a)) * a;
           }
         }
+        ignored(je, cls, "frictionloss", "0");
+        ignored(je, cls, "margin", "0");
+        for (const char* a : {"solreflimit", "solimplimit", "solreffriction", "solimpfriction"}) ignored(je, cls, a);
         const bool angular = L.type == JointType::Hinge || L.type == JointType::Ball;
         if (get(je, cls, "ref", 1, x)) L.ref = (L.type == JointType::Hinge) ? angle(x[0]) : x[0];
         if (get(je, cls, "armature", 1, x)) L.armature = x[0];

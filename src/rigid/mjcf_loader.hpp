@@ -13,7 +13,12 @@
 // are world-fixed shapes (link -1), except a plane at z = 0 facing +z, which is the model's
 // ground (only one). <contact><exclude body1 body2> fills contact_excludes. Mesh geoms give
 // their mass properties (as a closed solid) when the inertia comes from geoms.
-// Elements outside the subset are skipped and listed in `unsupported` of the result.
+// <keyframe><key name qpos> are kept (MjcfLoadResult::keyframes; a scene's `initial = "name"`
+// starts the robot there); a key's qvel, act, mocap and ctrl are listed as skipped.
+// Elements outside the subset are skipped and listed in `unsupported` of the result, and so are
+// attributes that change MuJoCo's physics but not this model's, with their element and how many
+// elements carry them (defaults included): joint frictionloss, margin and the limit and friction
+// solref/solimp; geom solref, solimp, condim other than 3, margin and gap.
 // Malformed input throws InputError naming the file, element and line.
 #include <string>
 #include <vector>
@@ -22,9 +27,19 @@
 
 namespace splatsim::rigid {
 
+// A <keyframe><key>: a named configuration in MuJoCo's qpos layout (ArticulationModel::qpos0's).
+struct MjcfKeyframe {
+  std::string name;
+  std::vector<double> qpos;  // model.nq values (rad, m; free joints: position, then quaternion w x y z)
+  int line = 0;
+  std::string problem;       // non-empty: qpos is not nq numbers (file, line, both counts); unusable
+};
+
 struct MjcfLoadResult {
   ArticulationModel model;
-  std::vector<std::string> unsupported;  // "tag" of each element kind skipped (deduplicated)
+  std::vector<std::string> unsupported;  // "tag" of each element kind skipped (deduplicated), and
+                                         // "<tag attribute> (N tags)" for ignored attributes
+  std::vector<MjcfKeyframe> keyframes;   // in file order
 };
 
 MjcfLoadResult load_mjcf(const std::string& path);

@@ -129,12 +129,21 @@ class Builder {
     tinyxml2::XMLElement* robot = doc.FirstChildElement("robot");
     if (!robot) throw InputError(path_ + ": no <robot> element");
     bool world_declared = false, world_used = false;
+    // Physics this model ignores, counted per element: a link's <contact> (PyBullet's
+    // lateral_friction, rolling_friction, stiffness, ...) and a joint's dynamics friction.
+    int link_contacts = 0, joint_friction = 0;
+    std::set<std::string> contact_keys;
     for (auto* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
       const std::string t = e->Name();
       if (t == "link") {
         const char* n = e->Attribute("name");
         if (n && std::string(n) == "world") world_declared = true;
+        if (const auto* c = e->FirstChildElement("contact")) {
+          ++link_contacts;
+          for (const auto* k = c->FirstChildElement(); k; k = k->NextSiblingElement()) contact_keys.insert(k->Name());
+        }
       } else if (t == "joint") {
+        if (const auto* d = e->FirstChildElement("dynamics"); d && d->DoubleAttribute("friction", 0) != 0) ++joint_friction;
         const auto* p = e->FirstChildElement("parent");
         const char* n = p ? p->Attribute("link") : nullptr;
         if (n && std::string(n) == "world") world_used = true;
@@ -145,6 +154,14 @@ class Builder {
         unsupported_.insert(t);
       }
     }
+    if (link_contacts > 0) {
+      std::string keys;
+      for (const std::string& k : contact_keys) keys += (keys.empty() ? ": " : " ") + k;
+      unsupported_.insert("<link contact> (" + std::to_string(link_contacts) + " link" + (link_contacts == 1 ? "" : "s") + keys + ")");
+    }
+    if (joint_friction > 0)
+      unsupported_.insert("<joint dynamics friction> (" + std::to_string(joint_friction) + " joint" +
+                          (joint_friction == 1 ? "" : "s") + ")");
     if (!world_used || world_declared) return text;
     auto* w = doc.NewElement("link");
     w->SetAttribute("name", "world");
@@ -363,6 +380,7 @@ class Builder {
       try {
         const LoadedMesh lm =
             load_mesh(G.filename, MeshTransform::from_trs({0, 0, 0}, {1, 0, 0, 0}, {G.scale[0], G.scale[1], G.scale[2]}));
+        if (const std::string w = mesh_warning(lm.report, G.filename); !w.empty()) unsupported_.insert(w);
         for (const auto& v : lm.mesh.vertices) sm.vertices.push_back(V3{{v[0], v[1], v[2]}});
         for (const auto& f : lm.mesh.faces)
           for (int k = 0; k < 3; ++k) sm.triangles.push_back(static_cast<int>(f[k]));

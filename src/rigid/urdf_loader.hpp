@@ -25,6 +25,8 @@
 //    filenames resolved to absolute paths: relative to the URDF's directory, `file://` as is,
 //    `package://pkg/rest` to the nearest ancestor directory named `pkg` (or containing pkg/),
 //    else to the URDF's directory + rest.
+//  - ignored physics is listed in `unsupported` with its element and count: a link's <contact>
+//    (PyBullet's lateral_friction, ...), a joint's non-zero <dynamics friction>.
 // Unreadable or malformed files throw InputError naming the file and the reason.
 #include <string>
 #include <vector>

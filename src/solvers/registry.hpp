@@ -1,6 +1,7 @@
 #pragma once
 // Solvers are registered by name; the Plan looks them up and the World constructs only those
 // the scene uses, so a solver with no object is never built and allocates nothing.
+#include <cstddef>
 #include <functional>
 #include <memory>
 #include <string>
@@ -14,6 +15,15 @@
 
 namespace splatsim {
 
+// Memory a solver's `create` would allocate on the device, estimated from the scene and its assets
+// alone (no sampling, no allocation) so that a plan beyond the free memory is refused before
+// anything is built (src/plan/memory.hpp). `detail` says what it is made of, e.g.
+// "grid 1005^3 nodes x 3 copies 97 GB, ~5600 particles 2.1 MB".
+struct MemoryEstimate {
+  std::size_t bytes = 0;
+  std::string detail;
+};
+
 struct SolverInfo {
   std::string name;
   std::string description;
@@ -24,6 +34,9 @@ struct SolverInfo {
   // and prepares the objects' inputs, throws the same InputError / SceneError, returns the
   // warnings the solver would print. Empty: nothing beyond the scene and its assets to check.
   std::function<std::vector<std::string>(const Scene&, const Assets&, const std::vector<int>& objects)> validate;
+  // Device memory `create` would allocate for these objects (what device_bytes() then reports,
+  // within tens of percent). Empty: not estimated (counted as 0).
+  std::function<MemoryEstimate(const Scene&, const Assets&, const std::vector<int>& objects)> memory;
   // Registers the solver's scene keys (its table, object and material keys; scene/keys.hpp).
   std::function<void(KeyRegistry&)> scene_keys;
 };

@@ -1,8 +1,12 @@
 #include "world/checkpoint.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <system_error>
+
+#include "common/errors.hpp"
 
 namespace splatsim {
 
@@ -50,7 +54,7 @@ void Checkpoint::save(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    if (!o) throw std::runtime_error("cannot write checkpoint " + tmp);
+    if (!o) throw ResourceError("cannot write checkpoint " + tmp + ": " + std::error_code(errno, std::generic_category()).message());
     o.write(kMagic, sizeof kMagic);
     put_raw(o, std::uint64_t(records_.size()));
     for (const auto& [name, r] : records_) {
@@ -63,15 +67,16 @@ void Checkpoint::save(const std::string& path) const {
     }
     o.flush();
     if (!o) {
+      const std::error_code why(errno, std::generic_category());
       std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write checkpoint " + tmp + " (disk full?)");
+      throw ResourceError("cannot write checkpoint " + tmp + ": " + why.message());
     }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+    throw ResourceError("cannot write checkpoint " + path + ": renaming " + tmp + " failed: " + ec.message());
   }
 }
 

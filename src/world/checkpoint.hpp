@@ -35,7 +35,7 @@ class Checkpoint {
  public:
   static Checkpoint for_saving();
   static Checkpoint load(const std::string& path);  // throws CheckpointError
-  void save(const std::string& path) const;        // atomic (tmp + rename); throws std::runtime_error
+  void save(const std::string& path) const;        // atomic (tmp + rename); throws ResourceError
 
   bool loading() const { return loading_; }
   // Names given inside are prefixed by "<name>/" until the returned guard goes.

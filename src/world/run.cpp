@@ -80,6 +80,17 @@ bool holds_a_run(const fs::path& out) {
   return false;
 }
 
+// A folder of the run's output; one the file system refuses (a path through a regular file, no
+// permission, disk full) is a resource failure naming it.
+void make_output_folder(const fs::path& p) {
+  std::error_code ec;
+  fs::create_directories(p, ec);
+  if (ec || !fs::is_directory(p, ec)) {
+    const std::string why = ec ? ec.message() : "a file of that name is in the way";
+    throw ResourceError(p.string() + ": cannot create the output folder: " + why);
+  }
+}
+
 volatile std::sig_atomic_t g_signal = 0;
 extern "C" void on_stop_signal(int sig) { g_signal = sig; }
 
@@ -111,6 +122,8 @@ nlohmann::json summary_json(const Scene& scene, const Assets& assets, const Plan
     const auto& s = world.solvers()[i];
     nlohmann::json js = {{"name", s->name()}, {"particles", s->particle_count()}, {"device_bytes", s->device_bytes()},
                          {"seconds", world.solver_seconds()[i]}};
+    for (const PlanMemory::Entry& e : world.memory_estimate().solvers)  // estimated before allocating
+      if (e.solver == s->name() && e.estimated) js["device_bytes_estimate"] = e.estimate.bytes;
     const auto counters = s->counters();
     if (!counters.empty()) {
       js["counters"] = nlohmann::json::object();
@@ -205,22 +218,53 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
       if (options.progress) *options.progress << "splatsim: warning: no checkpoints (--resume impossible): " << e.what() << "\n";
     }
   }
-  fs::create_directories(out);
-  if (scene.output.ply) fs::create_directories(out / "ply");
-  std::unique_ptr<Hdf5StateWriter> h5;
-  if (scene.output.hdf5) h5 = std::make_unique<Hdf5StateWriter>(r.out_dir);
-  if (h5 && options.resume) h5->restore_index(state_index);
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto write_summary = [&](const std::string& status, const std::string& error) {
+    r.substeps = world.steps();
+    r.wall_seconds = elapsed();
+    write_file_atomic((out / "summary.json").string(), summary_json(scene, assets, plan, world, r, status, error).dump(2) + "\n");
+  };
+  // From here on, a write the file system refuses or memory that runs out is a resource failure
+  // (exit 4): summary.json records it as "failed" where it can still be written.
+  auto resource_guard = [&](auto&& body) {
+    auto record = [&](const std::string& what) {
+      try {
+        write_summary("failed", what);
+      } catch (const std::exception&) {  // the disk may be what failed
+      }
+    };
+    try {
+      body();
+    } catch (const ResourceError& e) {
+      record(e.what());
+      throw;
+    } catch (const fs::filesystem_error& e) {
+      record(e.what());
+      throw ResourceError(e.what());
+    } catch (const std::exception& e) {
+      if (!is_allocation_failure(e)) throw;
+      const std::string what = allocation_failure_message(e);
+      record(what);
+      throw ResourceError(what);
+    }
+  };
 
-  // The splat's Gaussians that no object took: the static background.
-  GaussianCloud background;
-  if (assets.splat) {
-    std::vector<std::uint32_t> idx;
-    for (std::uint32_t g = 0; g < assets.splat->count; ++g)
-      if (!assets.moving[g] && !assets.skipped[g]) idx.push_back(g);
-    background = assets.splat_as_read->subset(idx);  // exactly as read, in the capture's frame
-    if (scene.output.ply && !scene.splat.static_every_frame && background.count > 0)
-      write_gaussian_ply((out / "ply" / "static.ply").string(), background);
-  }
+  std::unique_ptr<Hdf5StateWriter> h5;
+  GaussianCloud background;  // the splat's Gaussians that no object took: the static background
+  resource_guard([&] {
+    make_output_folder(out);
+    if (scene.output.ply) make_output_folder(out / "ply");
+    if (scene.output.hdf5) h5 = std::make_unique<Hdf5StateWriter>(r.out_dir);
+    if (h5 && options.resume) h5->restore_index(state_index);
+    if (assets.splat) {
+      std::vector<std::uint32_t> idx;
+      for (std::uint32_t g = 0; g < assets.splat->count; ++g)
+        if (!assets.moving[g] && !assets.skipped[g]) idx.push_back(g);
+      background = assets.splat_as_read->subset(idx);  // exactly as read, in the capture's frame
+      if (scene.output.ply && !scene.splat.static_every_frame && background.count > 0)
+        write_gaussian_ply((out / "ply" / "static.ply").string(), background);
+    }
+  });
   const bool background_every_frame = scene.splat.static_every_frame && background.count > 0;
 
   auto write_frame = [&](int frame) {
@@ -237,12 +281,6 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     }
     if (h5) h5->write(world.state(frame));
     ++r.frames_written;
-  };
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-  auto write_summary = [&](const std::string& status, const std::string& error) {
-    r.substeps = world.steps();
-    r.wall_seconds = elapsed();
-    write_file_atomic((out / "summary.json").string(), summary_json(scene, assets, plan, world, r, status, error).dump(2) + "\n");
   };
   // After frame f: everything a resume needs, written atomically (then summary.json, "running").
   auto save_checkpoint = [&](int f) {
@@ -267,59 +305,61 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
                       << " frames, backend " << exec_space_name() << "\n";
   const auto loop_start = std::chrono::steady_clock::now();
   StopSignals stop_signals;
-  try {
-    if (!options.resume) {
-      write_frame(0);
-      if (checkpoints) save_checkpoint(0);
+  resource_guard([&] {
+    try {
+      if (!options.resume) {
+        write_frame(0);
+        if (checkpoints) save_checkpoint(0);
+      }
+      write_summary("running", "");
+      for (int f = start_frame + 1; f <= frames; ++f) {
+        const long long steps_before = world.steps();
+        const auto frame_start = std::chrono::steady_clock::now();
+        auto last_line = std::chrono::steady_clock::now();
+        world.advance_to(frame_time(f), [&] {  // a frame of many substeps still shows progress
+          if (!options.progress) return;
+          const auto now = std::chrono::steady_clock::now();
+          if (std::chrono::duration<double>(now - last_line).count() < 2) return;
+          last_line = now;
+          std::ostringstream line;
+          line << "frame " << f << "/" << frames << "  t = " << std::scientific << std::setprecision(6) << world.time()
+               << " s  substeps " << (world.steps() - steps_before) << " so far  dt = " << std::setprecision(2)
+               << world.last_dt() << " s\n";
+          *options.progress << line.str() << std::flush;
+        });
+        write_frame(f);
+        r.substeps = world.steps();
+        const bool stop = g_signal != 0;
+        if (checkpoints && (f % scene.output.checkpoint_every == 0 || f == frames || stop)) {
+          save_checkpoint(f);
+          write_summary("running", "");
+        }
+        if (stop) {
+          const int sig = g_signal;
+          const std::string why = std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " + std::to_string(f) +
+                                  (checkpoints ? ": checkpoint written, `splatsim run --resume` continues" : "");
+          write_summary("interrupted", why);
+          throw Interrupted(sig, why);
+        }
+        if (options.progress) {
+          const double frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_start).count();
+          const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
+          const double eta = loop_s / f * (frames - f);
+          std::ostringstream line;
+          line << "frame " << f << "/" << frames << "  t = " << std::fixed << std::setprecision(3) << world.time()
+               << " s  substeps " << (world.steps() - steps_before) << " ("
+               << std::setprecision(0) << (world.steps() - steps_before) / std::max(frame_s, 1e-9) << "/s)  dt = "
+               << std::scientific << std::setprecision(2) << world.last_dt() << " s  ETA " << std::fixed
+               << std::setprecision(1) << eta << " s\n";
+          *options.progress << line.str() << std::flush;
+        }
+      }
+    } catch (const NumericalError& e) {
+      write_summary("numerical_failure", e.what());
+      throw;
     }
-    write_summary("running", "");
-    for (int f = start_frame + 1; f <= frames; ++f) {
-      const long long steps_before = world.steps();
-      const auto frame_start = std::chrono::steady_clock::now();
-      auto last_line = std::chrono::steady_clock::now();
-      world.advance_to(frame_time(f), [&] {  // a frame of many substeps still shows progress
-        if (!options.progress) return;
-        const auto now = std::chrono::steady_clock::now();
-        if (std::chrono::duration<double>(now - last_line).count() < 2) return;
-        last_line = now;
-        std::ostringstream line;
-        line << "frame " << f << "/" << frames << "  t = " << std::scientific << std::setprecision(6) << world.time()
-             << " s  substeps " << (world.steps() - steps_before) << " so far  dt = " << std::setprecision(2)
-             << world.last_dt() << " s\n";
-        *options.progress << line.str() << std::flush;
-      });
-      write_frame(f);
-      r.substeps = world.steps();
-      const bool stop = g_signal != 0;
-      if (checkpoints && (f % scene.output.checkpoint_every == 0 || f == frames || stop)) {
-        save_checkpoint(f);
-        write_summary("running", "");
-      }
-      if (stop) {
-        const int sig = g_signal;
-        const std::string why = std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + " after frame " + std::to_string(f) +
-                                (checkpoints ? ": checkpoint written, `splatsim run --resume` continues" : "");
-        write_summary("interrupted", why);
-        throw Interrupted(sig, why);
-      }
-      if (options.progress) {
-        const double frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_start).count();
-        const double loop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_start).count();
-        const double eta = loop_s / f * (frames - f);
-        std::ostringstream line;
-        line << "frame " << f << "/" << frames << "  t = " << std::fixed << std::setprecision(3) << world.time()
-             << " s  substeps " << (world.steps() - steps_before) << " ("
-             << std::setprecision(0) << (world.steps() - steps_before) / std::max(frame_s, 1e-9) << "/s)  dt = "
-             << std::scientific << std::setprecision(2) << world.last_dt() << " s  ETA " << std::fixed
-             << std::setprecision(1) << eta << " s\n";
-        *options.progress << line.str() << std::flush;
-      }
-    }
-  } catch (const NumericalError& e) {
-    write_summary("numerical_failure", e.what());
-    throw;
-  }
-  write_summary("ok", "");
+    write_summary("ok", "");
+  });
   return r;
 }
 

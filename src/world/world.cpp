@@ -15,6 +15,8 @@ World::World(const Scene& scene, const Assets& assets, const Plan& plan, const S
   layout_.has_normals = assets.splat ? assets.splat->has_normals : true;
   if (assets.splat)
     for (const GaussianCloud::Extra& e : assets.splat->extras) layout_.extras.push_back({e.name, {}});
+  memory_ = estimate_plan_memory(scene, assets, plan, registry);
+  check_plan_memory(scene, memory_, device_memory());
   for (const SolverPlan& s : plan.solvers)
     solvers_.push_back(registry.find(s.solver)->create(scene, assets, s.objects));
   for (const CouplerPlan& c : plan.couplers)

@@ -9,6 +9,7 @@
 #include <memory>
 #include <vector>
 
+#include "plan/memory.hpp"
 #include "plan/plan.hpp"
 #include "solvers/registry.hpp"
 
@@ -16,6 +17,8 @@ namespace splatsim {
 
 class World {
  public:
+  // Refuses (ResourceError, exit 4) a plan whose estimated device memory (plan/memory.hpp) exceeds
+  // the free memory, before any solver allocates.
   World(const Scene& scene, const Assets& assets, const Plan& plan,
         const SolverRegistry& registry = SolverRegistry::builtin());
 
@@ -47,6 +50,8 @@ class World {
   // in the order of solvers() and couplers(); each call is fenced, so kernels count where they run.
   const std::vector<double>& solver_seconds() const { return solver_seconds_; }
   const std::vector<double>& coupler_seconds() const { return coupler_seconds_; }
+  // What the solvers were estimated to allocate before they did (summary.json beside device_bytes).
+  const PlanMemory& memory_estimate() const { return memory_; }
 
   // The clock, every solver's and coupler's state (world/checkpoint.hpp): saves or loads. Throws
   // CheckpointError when a planned solver cannot be checkpointed.
@@ -60,6 +65,7 @@ class World {
   GaussianCloud layout_;  // empty cloud with the export's SH degree, normals and extra properties
   std::vector<std::unique_ptr<Solver>> solvers_;
   std::vector<PlannedCoupler> couplers_;  // in (slot, order) order
+  PlanMemory memory_;
   void couple(CouplingSlot slot, const StepContext& ctx);
   double dt_and_limiter(std::string* who) const;  // next_dt(), and who sets it when who != null
   mutable std::vector<double> solver_seconds_, coupler_seconds_;  // s (stable_dt is const)

@@ -611,14 +611,14 @@ TEST_F(PlyIo, RandomCorruptionNeverCrashes) {
 
 TEST_F(PlyIo, WriterIsAtomicAndValidates) {
   GaussianCloud c = random_cloud(10, 1, false, 9);
-  // Missing directory: InputError, nothing left behind.
+  // Missing directory: a resource failure (exit 4), nothing left behind.
   const std::string bad = file("no/such/dir/out.ply");
-  EXPECT_THROW(splatsim::write_gaussian_ply(bad, c), InputError);
+  EXPECT_THROW(splatsim::write_gaussian_ply(bad, c), splatsim::ResourceError);
   EXPECT_FALSE(fs::exists(bad + ".tmp"));
   // Target is a directory: the rename fails, the temporary is removed.
   fs::create_directories(dir_ / "adir");
   const std::string adir = file("adir");
-  EXPECT_THROW(splatsim::write_gaussian_ply(adir, c), InputError);
+  EXPECT_THROW(splatsim::write_gaussian_ply(adir, c), splatsim::ResourceError);
   EXPECT_FALSE(fs::exists(adir + ".tmp"));
   EXPECT_TRUE(fs::is_directory(adir));
   // Overwriting an existing file replaces it.

@@ -45,8 +45,6 @@ const char* wall_name(WallKind k) {
   }
   return "slip";
 }
-
-constexpr int kGridPad = 2;  // cells of grid beyond each wall, so every stencil stays on the grid
 }  // namespace
 
 std::vector<std::string> mpm_effects(const Scene& scene, const std::vector<int>& objects) {
@@ -408,6 +406,7 @@ void register_mpm_solver(SolverRegistry& registry) {
     prepare_mpm_objects(scene, assets, objects);  // the fill's checks; no particles or grid allocated
     return std::vector<std::string>{};
   };
+  info.memory = mpm_memory_estimate;  // mpm_memory.cpp
   info.scene_keys = register_mpm_keys;
   registry.add(std::move(info));
 }

@@ -18,11 +18,20 @@
 
 namespace splatsim {
 
+struct MemoryEstimate;
+
+// The device memory MpmSolver would allocate for these objects (SolverInfo::memory): the grid
+// with its per-thread scatter copies, the particles (a Poisson-disk count from each object's
+// volume), tracers and the re-sort arrays, as device_bytes() counts them. No sampling.
+MemoryEstimate mpm_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects);
+
 class MpmSolver final : public Solver {
  public:
   using Particles = mpm::Particles<Real, Device>;
   using Grid = mpm::GridNodes<Real, Device>;
   using GridScatter = ksv::ScatterView<Real* [4], Kokkos::LayoutRight, Device, ksv::ScatterSum>;
+  static constexpr int kGridPad = 2;  // cells of grid beyond each wall, so every stencil stays on the grid
+  static constexpr int kDefaultSortEvery = 50;  // substeps between re-sorts (bench_mpm_throughput, docs/performance.md)
 
   struct ObjectRange {
     std::string name;
@@ -100,7 +109,7 @@ class MpmSolver final : public Solver {
   std::shared_ptr<const GaussianCloud> splat_;
   DrivenGaussians driven_;  // their rest shapes and the export
   void append_particle_gaussians(GaussianCloud& cloud) const;
-  int sort_every_ = 50;  // substeps between re-sorts (bench_mpm_throughput, docs/performance.md)
+  int sort_every_ = kDefaultSortEvery;
   Kokkos::View<int*, Device> original_;  // per particle: its construction index (empty: identity)
   Kokkos::View<int*, Device> sort_order_;  // scratch of resort_particles
   spatial::CellList<Device> cells_;       // scratch of resort_particles

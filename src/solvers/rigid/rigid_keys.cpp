@@ -67,7 +67,13 @@ Params parse_rigid_object(const SceneTable& t, ObjectSpec& o, const KeyRegistry&
     r.robot = t.resolve(file);
     r.position = t.vec3("position").value_or(r.position);
     r.floating_base = t.boolean("floating_base").value_or(false);
-    r.initial = parse_joint_values(t, "initial");
+    r.initial_loc = t.loc("initial");
+    if (t.type_of("initial") == "string") {  // an MJCF keyframe's name
+      r.initial_key = *t.string("initial");
+      t.check(!r.initial_key.empty(), "initial", "must name a <keyframe><key> of the robot file, or be a table of joint values");
+    } else {
+      r.initial = parse_joint_values(t, "initial");
+    }
     if (auto c = t.table("controller")) parse_controller(*c, r);
   } else {
     for (const char* k : {"position", "floating_base", "initial", "controller"})

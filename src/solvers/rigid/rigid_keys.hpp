@@ -36,6 +36,8 @@ struct RigidObjectSpec {
   double friction = -1;           // Coulomb coefficient of its shapes; < 0: rigid.friction
   double gaussian_spacing = 0.005;  // m: surfel Gaussians on its shapes in the 3DGS export; 0: none
   std::vector<JointValue> initial;  // initial joint positions (rad / m); others: the file's reference
+  std::string initial_key;          // initial = "name": an MJCF <keyframe><key>'s qpos instead
+  SourceLoc initial_loc;
   // PD controller (absent: joints are passive). Gains per joint or one value for every joint.
   bool controlled = false;
   double kp = 0, kd = 0;          // N m/rad and N m s/rad (slide joints: N/m, N s/m)

@@ -42,10 +42,14 @@ ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::v
       opt.floating_base = rigid_spec(o).floating_base;
       opt.visual_shapes = true;  // drawn as the robot looks (surface_gaussians.hpp), never collided
       rigid::UrdfLoadResult r = rigid::load_urdf(rigid_spec(o).robot, opt);
+      if (!rigid_spec(o).initial_key.empty())
+        throw SceneError(rigid_spec(o).initial_loc, key + ".initial",
+                         "a keyframe name needs an MJCF robot (a URDF file has no <keyframe>); give joint values "
+                         "as a table, [object.initial]");
       if (!r.unsupported.empty()) {
         std::string list;
         for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
-        warnings.push_back(rigid_spec(o).robot + ": skipped URDF elements: " + list);
+        warnings.push_back(rigid_spec(o).robot + ": skipped URDF elements and attributes: " + list);
       }
       if (!r.inferred_inertia.empty()) {
         std::string list;
@@ -61,7 +65,20 @@ ArticulationModel load_robot(const ObjectSpec& o, const std::string& key, std::v
       if (!r.unsupported.empty()) {
         std::string list;
         for (const std::string& u : r.unsupported) list += (list.empty() ? "" : ", ") + u;
-        warnings.push_back(rigid_spec(o).robot + ": skipped MJCF elements: " + list);
+        warnings.push_back(rigid_spec(o).robot + ": skipped MJCF elements and attributes: " + list);
+      }
+      if (const std::string& name = rigid_spec(o).initial_key; !name.empty()) {  // initial = "home"
+        const auto k = std::find_if(r.keyframes.begin(), r.keyframes.end(),
+                                    [&](const rigid::MjcfKeyframe& f) { return f.name == name; });
+        if (k == r.keyframes.end()) {
+          std::string names;
+          for (const rigid::MjcfKeyframe& f : r.keyframes) names += (names.empty() ? "" : ", ") + ("\"" + f.name + "\"");
+          throw SceneError(rigid_spec(o).initial_loc, key + ".initial",
+                           "no <keyframe><key name=\"" + name + "\"> in " + rigid_spec(o).robot + " (it has " +
+                               (names.empty() ? std::string("none") : names) + ")");
+        }
+        if (!k->problem.empty()) throw SceneError(rigid_spec(o).initial_loc, key + ".initial", k->problem);
+        r.model.qpos0 = k->qpos;  // before placement: free joints are moved with the base like the file pose
       }
       return std::move(r.model);
     }

@@ -386,6 +386,7 @@ void register_rigid_solver(SolverRegistry& registry) {
     return std::make_unique<RigidSolver>(scene, assets, prepare_rigid_objects(scene, assets, objects));
   };
   info.validate = validate_rigid_objects;
+  info.memory = rigid_memory_estimate;  // rigid_memory.cpp
   info.scene_keys = register_rigid_keys;
   registry.add(std::move(info));
 }

@@ -13,8 +13,6 @@ using rigid::V3;
 
 namespace {
 
-constexpr double kMaxSurfelsPerShape = 5e7;  // 1.2 GB of exported Gaussians
-
 std::string fmt_count(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3g", v);

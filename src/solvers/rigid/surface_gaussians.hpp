@@ -20,6 +20,9 @@ struct SurfaceGaussians {
   std::vector<int> link;                 // per Gaussian: the link it rides (-1: fixed in the world)
 };
 
+// The most surfels one shape gets (1.2 GB of exported Gaussians); more is bad input.
+constexpr double kMaxSurfelsPerShape = 5e7;
+
 // Thrown when a shape would get more surfels than the exporter takes (the caller names the object).
 struct SurfelCountError : std::runtime_error {
   using std::runtime_error::runtime_error;

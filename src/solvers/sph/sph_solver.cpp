@@ -25,9 +25,6 @@ constexpr int kMinNeighboursDivergence = 20;  // SPlisHSPlasH's particle-deficie
 // (dfsph.hpp, warm_start_where_compressed).
 constexpr int kMinNeighboursWarmStart = 1;
 constexpr double kDensityBlowUp = 1.5;
-// The neighbour walk's cells are h / kNeighbourReach wide and it visits (2 kNeighbourReach + 1)^3
-// of them: 2 (125 cells of h/2) takes 42 % fewer candidates than 1 (27 cells of h).
-constexpr int kNeighbourReach = 2;         // rho / rho0 beyond this is a failed simulation
 // Jacobi relaxation of both solves: unrelaxed sweeps (omega = 1) diverge in a thin slab between
 // walls (a dam break 4 particles thick reached 88 m/s in its first solve); 0.5 converges there.
 constexpr double kOmega = 0.5;
@@ -163,8 +160,8 @@ SphSolver::SphSolver(const Scene& scene, const Assets& assets, std::vector<SphOb
   p_.psi = make_view<decltype(p_.psi)>("splatsim::sph::psi", n);
   p_.gpsi = make_view<decltype(p_.gpsi)>("splatsim::sph::gpsi", n);
   p_.nbr_count = make_view<decltype(p_.nbr_count)>("splatsim::sph::nbr_count", n);
-  p_.nbr = decltype(p_.nbr)("splatsim::sph::nbr", static_cast<size_t>(n), 48);
-  p_.gw = decltype(p_.gw)("splatsim::sph::gw", static_cast<size_t>(n), 48);
+  p_.nbr = decltype(p_.nbr)("splatsim::sph::nbr", static_cast<size_t>(n), kInitialNeighbours);
+  p_.gw = decltype(p_.gw)("splatsim::sph::gw", static_cast<size_t>(n), kInitialNeighbours);
   const int nobj = static_cast<int>(inits.size());
   params_.mu = make_view<Kokkos::View<Real*, Device>>("splatsim::sph::mu", nobj);
   params_.xsph = make_view<Kokkos::View<Real*, Device>>("splatsim::sph::xsph", nobj);
@@ -549,6 +546,7 @@ void register_sph_solver(SolverRegistry& registry) {
     prepare_sph_objects(scene, assets, objects);
     return std::vector<std::string>{};
   };
+  info.memory = sph_memory_estimate;  // sph_memory.cpp
   info.scene_keys = register_sph_keys;
   registry.add(std::move(info));
 }

@@ -26,9 +26,20 @@
 
 namespace splatsim {
 
+struct MemoryEstimate;
+
+// The device memory SphSolver would allocate for these objects (SolverInfo::memory): the lattice
+// particles from each object's volume with their neighbour lists, and the neighbour grid over the
+// domain, as device_bytes() counts them. No sampling.
+MemoryEstimate sph_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects);
+
 class SphSolver final : public Solver {
  public:
   using Particles = sph::Particles<Real, Device>;
+  // The neighbour walk's cells are h / kNeighbourReach wide and it visits (2 kNeighbourReach + 1)^3
+  // of them: 2 (125 cells of h/2) takes 42 % fewer candidates than 1 (27 cells of h).
+  static constexpr int kNeighbourReach = 2;
+  static constexpr int kInitialNeighbours = 48;  // slots per particle; grown when a list overflows
 
   struct ObjectRange {
     std::string name;

@@ -642,6 +642,7 @@ void register_xpbd_solver(SolverRegistry& registry) {
     build_xpbd_model(scene, assets, objects);
     return std::vector<std::string>{};
   };
+  info.memory = xpbd_memory_estimate;  // xpbd_memory.cpp
   info.scene_keys = register_xpbd_keys;
   registry.add(std::move(info));
 }

@@ -28,6 +28,13 @@ struct XpbdSetsOf<XpbdConstraintList<Cs...>> {
   using type = std::tuple<xpbd::ConstraintSet<Cs, Real, Device>...>;
 };
 
+struct MemoryEstimate;
+
+// The device memory XpbdSolver would allocate for these objects (SolverInfo::memory): particles
+// from each object's resolution (a cloth mesh: its vertices) with the constraints each kind has
+// per particle, as device_bytes() counts them. The model is not built.
+MemoryEstimate xpbd_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects);
+
 class XpbdSolver final : public Solver {
  public:
   using Particles = xpbd::Particles<Real, Device>;
