@@ -24,7 +24,7 @@ constexpr int kMinNeighboursDivergence = 20;  // SPlisHSPlasH's particle-deficie
 // A particle without fluid neighbours is not warm-started: its DFSPH factor is the walls' alone
 // (dfsph.hpp, warm_start_where_compressed).
 constexpr int kMinNeighboursWarmStart = 1;
-constexpr double kDensityBlowUp = 1.5;
+constexpr double kDensityBlowUp = 1.5;  // rho / rho0 beyond this is a failed simulation
 // Jacobi relaxation of both solves: unrelaxed sweeps (omega = 1) diverge in a thin slab between
 // walls (a dam break 4 particles thick reached 88 m/s in its first solve); 0.5 converges there.
 constexpr double kOmega = 0.5;
