@@ -213,7 +213,8 @@ KOKKOS_INLINE_FUNCTION int find_ground_contacts(const StepConfig& c, const Batch
     const double* sv = w.sv[s.link];
     const double om = kmath::sqrt(sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]);
     const double vo = kmath::sqrt(sv[3] * sv[3] + sv[4] * sv[4] + sv[5] * sv[5]);
-    const double reach = kmath::min(0.25, c.dt * (vo + gdt + om * (norm(s.pos) + s.bound)));
+    const double span = norm(s.pos) + s.bound;  // as ContactStepper: translation uncapped, rotation within the span
+    const double reach = c.dt * (vo + gdt) + kmath::min(c.dt * om * span, 2 * span);
     const double margin = p.margin + reach;
     const M3 R = ls.Rw * s.Rl;
     const V3 x = ls.pw + ls.Rw * s.pos;

@@ -498,7 +498,9 @@ bool ContactStepper::step(std::vector<double>& qpos, std::vector<double>& qvel) 
     pairs_base_ = params.filter_base;
   }
   // How far each shape can move this step (link velocities from the RNEA pass, plus gravity):
-  // contacts that close within the step are found however fast the shape falls.
+  // contacts that close within the step are found however fast the shape moves, so it cannot
+  // cross an obstacle thinner than its travel (speculative contacts, not capped; the guard of
+  // the scene solver bounds the speed). Rotation moves a point at most across the shape's span.
   reach_.assign(shapes.size(), 0.0);
   const double g = norm(model_.gravity) * dt;
   for (std::size_t i = 0; i < shapes.size(); ++i) {
@@ -507,7 +509,8 @@ bool ContactStepper::step(std::vector<double>& qpos, std::vector<double>& qvel) 
     const double* sv = w.sv[sh.link];
     const double om = std::sqrt(sv[0] * sv[0] + sv[1] * sv[1] + sv[2] * sv[2]);
     const double vo = std::sqrt(sv[3] * sv[3] + sv[4] * sv[4] + sv[5] * sv[5]);
-    reach_[i] = std::min(0.25, dt * (vo + g + om * (norm(sh.pos) + bounds_[i])));
+    const double span = norm(sh.pos) + bounds_[i];
+    reach_[i] = dt * (vo + g) + std::min(dt * om * span, 2 * span);
   }
   gather(model_, shapes, st_, params, pairs_, mesh_sdf_, bounds_, statics, ws_, contacts_, reach_.data());
   if (params.limits) find_limits(model_, qpos.data(), qvel.data(), dt, params.limit_margin, limits_);

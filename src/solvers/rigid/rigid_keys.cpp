@@ -153,6 +153,8 @@ void parse_rigid_settings(const SceneTable& t, RigidSettings& r) {
   t.check(r.margin >= 0, "margin", "must be >= 0 m, got " + fmt_number(r.margin));
   r.ground = t.boolean("ground").value_or(r.ground);
   r.self_collision = t.boolean("self_collision").value_or(r.self_collision);
+  if (t.has("max_speed")) r.max_speed = positive(t, "max_speed", *t.number("max_speed"));
+  if (t.has("max_angular_speed")) r.max_angular_speed = positive(t, "max_angular_speed", *t.number("max_angular_speed"));
 }
 
 const std::vector<std::string> kObjectKeys = {
@@ -182,7 +184,7 @@ void set_rigid_spec(ObjectSpec& o, RigidObjectSpec spec) { o.params = Params::of
 void register_rigid_keys(KeyRegistry& keys) {
   keys.add_table({"rigid", "solver rigid",
                   {"integrator", "dt", "iterations", "tolerance", "friction", "restitution", "correction", "erp",
-                   "slop", "margin", "ground", "self_collision"},
+                   "slop", "margin", "ground", "self_collision", "max_speed", "max_angular_speed"},
                   "`[rigid]`",
                   [](const SceneTable* own, const SceneTable&, const Scene&) {
                     RigidSettings r;

@@ -63,6 +63,10 @@ struct RigidSettings {
   double margin = 0.005;          // m, contacts are generated for gaps below this
   bool ground = true;             // a ground plane z = 0
   bool self_collision = true;     // shapes of different links of one robot collide
+  // The guard's physical bounds (exit 3 beyond them): slide and free-body linear speed, m/s, and
+  // hinge, ball and free-body angular speed, rad/s.
+  double max_speed = 1e3;
+  double max_angular_speed = 1e4;
   SourceLoc loc;
 };
 

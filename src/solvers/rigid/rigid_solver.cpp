@@ -82,6 +82,8 @@ RigidSolver::RigidSolver(const Scene& scene, const Assets& assets, RigidSetup se
       qpos_(std::move(setup.qpos)),
       qvel_(std::move(setup.qvel)),
       dt_cap_(rigid_settings(scene).dt),
+      max_speed_(rigid_settings(scene).max_speed),
+      max_angular_speed_(rigid_settings(scene).max_angular_speed),
       q_checked_(qpos_) {  // check() bounds each substep's change from the start
   for (const RigidObjectInit& o : objects_) {
     object_names_.push_back(o.range.name);
@@ -171,6 +173,9 @@ double RigidSolver::stable_dt(double) const {
 
 void RigidSolver::predict(const StepContext& ctx) {
   const double time = ctx.t, dt = ctx.dt;
+  // The state entering the substep (the scene's initial velocities at the first) is never stepped
+  // when it is absurd: later ones were checked at the end of the last substep.
+  if (ctx.step == 0) guard("entering the substep at", time, dt, false);
   // Applied joint forces: gravity compensation g(q) (the bias at rest) and motor actuators
   // tau = gear clamp(u) at the start of the step.
   std::fill(stepper_->tau.begin(), stepper_->tau.end(), 0.0);
@@ -231,19 +236,17 @@ void RigidSolver::finish(const StepContext& ctx) {
 }
 
 namespace {
-// Physical bounds of the guard: no real scene gets near them (the fastest motors and spindles
-// turn below 1e4 rad/s; rigid bodies at the time steps of a scene stay far below the speed of
-// sound), yet a solver blowing up on overlapping links or violated limits crosses them in one
-// step while every number is still finite.
-constexpr double kMaxAngularSpeed = 1e4;  // rad/s, hinge, ball and free-body angular dofs
-constexpr double kMaxLinearSpeed = 1e3;   // m/s, slide and free-body linear dofs
 // A substep may move a coordinate by at most (bound x dt) plus this much, which leaves room for
 // position corrections (split impulse, Baumgarte) that push overlapping shapes apart.
 constexpr double kMaxJump = 1.0;  // rad or m
 }  // namespace
 
-void RigidSolver::check(const StepContext& ctx) const {
-  const double t = ctx.t_end(), dt = ctx.dt;
+// The speed bounds (rigid.max_speed, rigid.max_angular_speed) are physical: no real scene gets
+// near them (the fastest motors and spindles turn below 1e4 rad/s; rigid bodies at the time steps
+// of a scene stay far below 1 km/s), yet a solver blowing up on overlapping links or violated
+// limits crosses them in one step while every number is still finite, and a body given an absurd
+// speed would otherwise be stepped (a contact-free step moves it speed x dt, e.g. through the ground).
+void RigidSolver::guard(const char* when, double t, double dt, bool jumps) const {
   auto fail = [&](const std::string& what, int link) {
     std::string object = "?";
     for (const RigidObjectInit& o : objects_)
@@ -251,7 +254,7 @@ void RigidSolver::check(const StepContext& ctx) const {
     std::ostringstream os;
     if (link >= 0) os << "rigid object \"" << object << "\", joint \"" << model_.link_names[link] << "\": ";
     else os << "rigid objects: ";
-    os << what << " at t = " << t << " s (dt = " << dt << " s)";
+    os << what << " " << when << " t = " << t << " s (dt = " << dt << " s)";
     throw NumericalError(os.str());
   };
   if (failed_) fail("the mass matrix (with the implicit PD and damping terms) is not positive definite", -1);
@@ -264,30 +267,41 @@ void RigidSolver::check(const StepContext& ctx) const {
   }
   // Finite but absurd: speeds beyond the physical bounds, or a coordinate that jumped further
   // in one substep than those speeds allow (quaternions are normalised, so only hinge, slide and
-  // free-body positions are compared).
-  auto bound = [&](double value, double limit, const char* what, const char* unit, int link) {
+  // free-body positions are compared). A free body's speed is the norm of its linear velocity.
+  auto bound = [&](double value, double limit, const char* what, const char* unit, const char* key, int link) {
     if (std::abs(value) <= limit) return;
     std::ostringstream os;
-    os << what << " " << value << " " << unit << " exceeds the physical bound " << limit << " " << unit
-       << " (the state has diverged: overlapping links or joints outside their limits at the start, or too large a time step)";
+    os << what << " " << value << " " << unit << " exceeds the physical bound " << limit << " " << unit << " (" << key
+       << "; the state has diverged: overlapping links or joints outside their limits at the start, an absurd initial "
+          "velocity, or too large a time step)";
     fail(os.str(), link);
   };
+  const double vmax = max_speed_, wmax = max_angular_speed_;
   for (int i = 0; i < model_.nlinks(); ++i) {
     const rigid::Link& L = model_.links[i];
-    const bool slide = L.type == rigid::JointType::Slide;
-    for (int k = 0; k < L.nv; ++k) {
-      const bool linear = slide || (L.type == rigid::JointType::Free && k < 3);
-      bound(qvel_[L.dadr + k], linear ? kMaxLinearSpeed : kMaxAngularSpeed, linear ? "speed" : "angular speed",
-            linear ? "m/s" : "rad/s", i);
+    const double* v = qvel_.data() + L.dadr;
+    if (L.type == rigid::JointType::Free) {
+      bound(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), vmax, "speed", "m/s", "rigid.max_speed", i);
+      bound(std::sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]), wmax, "angular speed", "rad/s", "rigid.max_angular_speed", i);
+    } else {
+      const bool linear = L.type == rigid::JointType::Slide;
+      for (int k = 0; k < L.nv; ++k)
+        bound(v[k], linear ? vmax : wmax, linear ? "speed" : "angular speed", linear ? "m/s" : "rad/s",
+              linear ? "rigid.max_speed" : "rigid.max_angular_speed", i);
     }
-    if (q_checked_.size() != qpos_.size()) continue;
+    if (!jumps || q_checked_.size() != qpos_.size()) continue;
+    const bool slide = L.type == rigid::JointType::Slide;
     const int compared = L.type == rigid::JointType::Free ? 3 : (L.type == rigid::JointType::Hinge || slide) ? 1 : 0;
     for (int k = 0; k < compared; ++k) {
       const bool linear = L.type != rigid::JointType::Hinge;
-      bound(qpos_[L.qadr + k] - q_checked_[L.qadr + k], (linear ? kMaxLinearSpeed : kMaxAngularSpeed) * dt + kMaxJump,
-            "change in one substep of", linear ? "m" : "rad", i);
+      bound(qpos_[L.qadr + k] - q_checked_[L.qadr + k], (linear ? vmax : wmax) * dt + kMaxJump,
+            "change in one substep of", linear ? "m" : "rad", linear ? "rigid.max_speed" : "rigid.max_angular_speed", i);
     }
   }
+}
+
+void RigidSolver::check(const StepContext& ctx) const {
+  guard("at", ctx.t_end(), ctx.dt, true);
   q_checked_ = qpos_;
 }
 

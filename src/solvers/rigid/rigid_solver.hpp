@@ -88,10 +88,14 @@ class RigidSolver final : public Solver {
   std::vector<rigid::M3> R0_;
   void add_riders(std::shared_ptr<const GaussianCloud> cloud, std::vector<std::uint32_t> sources, std::vector<int> links);
   double dt_cap_ = 0;
+  double max_speed_ = 1e3, max_angular_speed_ = 1e4;  // the guard's bounds, m/s and rad/s
   bool failed_ = false;
   // The guard's memory: joint positions at the last check (the start, before the first step),
   // so that check() can bound each substep's change.
   mutable std::vector<double> q_checked_;
+  // NumericalError if the state is not finite or beyond the speed bounds (and, with `jumps`, if a
+  // coordinate moved further since the last check than the bounds allow in dt).
+  void guard(const char* when, double t, double dt, bool jumps) const;
   void update_poses();
   // The body face (rigid_body_face.cpp): built once, refreshed every predict, drained every finish.
   BodyFace face_;
