@@ -1,24 +1,23 @@
 #pragma once
 // Reductions over particles for guards, tests and the energy budget (not in the hot loop).
 #include "kernels/diagnostics/particle_moments.hpp"
+#include "kernels/mpm/g2p.hpp"
 #include "kernels/mpm/state.hpp"
 
 namespace splatsim::mpm {
 
-// Index of the first particle in [begin, end) (all of material Model) with a non-finite x, v,
-// C or deformation state (F, or J for the F-less materials); -1 if none.
+// Index of the first particle in [begin, end) (all of material Model) whose volume ratio J
+// (det F, or J) is <= 0 (`inverted`) or in (0, kCollapsedJ) (not `inverted`); -1 if none.
 template <class Model, class Exec, class T, class Device>
-int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Device>& p) {
-  const auto x = p.x;
-  const auto v = p.v;
+int first_degenerate(const Exec& exec, int begin, int end, const Particles<T, Device>& p, bool inverted) {
   const auto F = p.F;
   const auto J = p.J;
   const int j_begin = p.j_begin;
-  const auto C = p.C;
+  const T collapsed_J = T(kCollapsedJ);
   const int none = end;
   int first = none;
   Kokkos::parallel_reduce(
-      "splatsim::mpm::first_nonfinite", Kokkos::RangePolicy<Exec>(exec, begin, end),
+      "splatsim::mpm::first_degenerate", Kokkos::RangePolicy<Exec>(exec, begin, end),
       KOKKOS_LAMBDA(const int pi, int& lo) {
         const auto& Fv = F;  // captured outside the if constexpr (nvcc)
         const auto& Jv = J;
@@ -26,18 +25,17 @@ int first_nonfinite(const Exec& exec, int begin, int end, const Particles<T, Dev
         (void)Fv;
         (void)Jv;
         (void)jb;
-        T s = T(0);
-        for (int a = 0; a < 3; ++a) {
-          s += x(pi, a) + v(pi, a);
-          for (int b = 0; b < 3; ++b) s += C(pi, a, b);
-        }
+        T Jp;
         if constexpr (kStoresF<Model>) {
+          Mat3<T> Fp;
           for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b) s += Fv(pi, a, b);
+            for (int b = 0; b < 3; ++b) Fp(a, b) = Fv(pi, a, b);
+          Jp = det(Fp);
         } else {
-          s += Jv(pi - jb);
+          Jp = Jv(pi - jb);
         }
-        if (!kmath::isfinite(s) && pi < lo) lo = pi;
+        const bool hit = inverted ? Jp <= T(0) : (Jp > T(0) && Jp < collapsed_J);
+        if (hit && pi < lo) lo = pi;
       },
       Kokkos::Min<int>(first));
   return first >= none ? -1 : first;  // the Min reducer starts from INT_MAX, not from `none`

@@ -69,7 +69,8 @@ class Solver {
   // Files the solver's objects were built from besides the scene's splat and shape files (e.g.
   // robot files): a resume checks that none changed.
   virtual std::vector<std::string> asset_files() const { return {}; }
-  // Things the user should know (printed as warnings before the run), e.g. skipped file elements.
+  // Things the user should know, e.g. skipped file elements (printed as warnings before the run);
+  // entries added during the run (e.g. MPM's inverted particles) are printed after their frame.
   virtual std::vector<std::string> warnings() const { return {}; }
   // What the run summary reports for this solver (name, value), e.g. solver iterations.
   virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }

@@ -267,7 +267,17 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   });
   const bool background_every_frame = scene.splat.static_every_frame && background.count > 0;
 
+  // Solver warnings: those of the set-up before the run, those a solver adds during it (e.g. MPM's
+  // inverted particles) when their frame is done.
+  std::vector<std::size_t> warned(world.solvers().size(), 0);
+  auto print_solver_warnings = [&] {
+    for (std::size_t i = 0; i < world.solvers().size(); ++i) {
+      const std::vector<std::string> ws = world.solvers()[i]->warnings();
+      for (; warned[i] < ws.size(); ++warned[i]) std::cerr << "splatsim: warning: " << ws[warned[i]] << "\n";
+    }
+  };
   auto write_frame = [&](int frame) {
+    print_solver_warnings();
     if (frame % scene.output.every != 0 && frame != frames) return;
     if (scene.output.ply) {
       GaussianCloud moving = world.gaussians();
@@ -298,8 +308,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
 
   for (const std::string& w : assets.warnings) std::cerr << "splatsim: warning: " << w << "\n";
   for (const std::string& w : plan.warnings) std::cerr << "splatsim: warning: " << w << "\n";
-  for (const auto& s : world.solvers())
-    for (const std::string& w : s->warnings()) std::cerr << "splatsim: warning: " << w << "\n";
+  print_solver_warnings();
   if (options.progress)
     *options.progress << "splatsim: " << scene.path << ": " << r.particles << " particles, " << frames
                       << " frames, backend " << exec_space_name() << "\n";
@@ -355,6 +364,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
         }
       }
     } catch (const NumericalError& e) {
+      print_solver_warnings();  // those of the frame that failed
       write_summary("numerical_failure", e.what());
       throw;
     }

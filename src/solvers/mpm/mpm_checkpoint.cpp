@@ -1,6 +1,7 @@
 // What a resumed MPM run reads: the particles (every kinematic and plastic field, in their
 // current sorted order with the map back to construction order), the driven Gaussians' tracers,
-// and the velocity bound of the next time step. The grid is rebuilt every substep.
+// the motion bound of the next time step (last |v|^2, |dv|^2, dt) and the degenerate-particle
+// counters. The grid is rebuilt every substep.
 #include "solvers/mpm/mpm_solver.hpp"
 
 namespace splatsim {
@@ -21,6 +22,9 @@ void MpmSolver::checkpoint(Checkpoint& c) {
   c.view("tracer_x", tracers_.x);
   c.view("tracer_F", tracers_.F);
   c.value("max_v2", max_v2_);
+  c.value("max_dv2", max_dv2_);
+  c.value("last_dt", last_dt_);
+  c.vector("degenerate", degenerate_);
 }
 
 }  // namespace splatsim

@@ -202,6 +202,8 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
     max_v2 = std::max(max_v2, v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   }
   max_v2_ = Real(max_v2);
+  degenerate_.assign(objects_.size(), Degenerate{});
+  first_bad_.assign(objects_.size(), -1);
 }
 
 std::size_t MpmSolver::device_bytes() const {
@@ -223,9 +225,18 @@ double MpmSolver::stable_dt(double cfl) const {
     dt = std::min(dt, cfl * dx / o.wave_speed);
     if (o.diffusivity > 0) dt = std::min(dt, cfl * dx * dx / (6 * o.diffusivity));  // explicit viscosity
   }
-  const double vmax = std::sqrt(static_cast<double>(max_v2_));
-  if (!std::isfinite(vmax)) return 0;  // |v|^2 overflowed: no step is stable (the World reports it)
-  if (vmax > 0) dt = std::min(dt, cfl * dx / vmax);
+  // Motion: no particle may move more than cfl cells in the next step at its predicted speed
+  // |v| + |a| dt, with a the last substep's velocity change over its length. The change is what
+  // sees a fast state coming: an impact stops particles and loads the stress, and the released
+  // stress accelerates them in the next step, so the bound stays low until the accelerations
+  // subside instead of jumping back to the rest wave-speed step while the material is loaded.
+  // Solving (V + A dt) dt = L for dt, with L = cfl dx.
+  const double V = std::sqrt(static_cast<double>(max_v2_));
+  const double A = last_dt_ > 0 ? std::sqrt(static_cast<double>(max_dv2_)) / last_dt_ : 0.0;
+  // A flagged or overflowing state: no step is stable (check() names the particle).
+  if (!(max_v2_ < mpm::non_finite_flag<Real>()) || !std::isfinite(V) || !std::isfinite(A)) return 0;
+  const double L = cfl * dx;
+  if (V > 0 || A > 0) dt = std::min(dt, 2 * L / (V + std::sqrt(V * V + 4 * A * L)));
   return dt;
 }
 
@@ -269,34 +280,89 @@ void MpmSolver::finish(const StepContext& ctx) {
   const Real dt = Real(ctx.dt);
   const ExecSpace& exec = ctx.exec;
   auto t = std::chrono::steady_clock::now();
-  Real max_v2 = 0;
-  for (const ObjectRange& o : objects_)
-    max_v2 = std::max(max_v2, with_material(o, [&](auto m, const auto& params) {
-                        return mpm::g2p<decltype(m)>(exec, o.begin, o.end, particles_, grid_, geom_, dt, params);
-                      }));
+  Real max_v2 = 0, max_dv2 = 0;
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    const ObjectRange& o = objects_[k];
+    const mpm::G2pStats<Real> s = with_material(o, [&](auto m, const auto& params) {
+      return mpm::g2p<decltype(m)>(exec, o.begin, o.end, particles_, grid_, geom_, dt, params);
+    });
+    max_v2 = std::max(max_v2, s.max_v2);
+    max_dv2 = std::max(max_dv2, s.max_dv2);
+    first_bad_[k] = s.first_bad == s.kNoParticle ? -1 : s.first_bad;
+    if (o.end > o.begin) note_degenerate(ctx, k, s.inverted, s.collapsed, double(s.min_J));
+  }
   max_v2_ = max_v2;
+  max_dv2_ = max_dv2;
+  last_dt_ = ctx.dt;
   if (tracers_.size() > 0) mpm::g2p_tracers(exec, tracers_, grid_, geom_, dt);
   lap(times_.g2p, t);
+}
+
+// Inverted and collapsed particles are finite states every material still evaluates (the SVD puts
+// det F's sign on the smallest singular value, and the elastic energy pushes them back), and a few
+// crushed at a sharp contact recover: a warning, not a failure. Many mean the result is not to be
+// trusted there (too soft a material for its load: fixed corotated has no volume barrier), so they
+// are never silent, and a numerical failure after them says so.
+void MpmSolver::note_degenerate(const StepContext& ctx, std::size_t k, int inverted, int collapsed, double min_J) {
+  Degenerate& d = degenerate_[k];
+  d.inverted_max = std::max(d.inverted_max, double(inverted));
+  d.collapsed_max = std::max(d.collapsed_max, double(collapsed));
+  d.min_J = std::min(d.min_J, min_J);
+  const ObjectRange& o = objects_[k];
+  auto warn = [&](bool inv, int count, double& first_t) {
+    if (count == 0 || first_t >= 0) return;
+    first_t = ctx.t_end();
+    const int p = with_material(o, [&](auto m, const auto&) {
+      return mpm::first_degenerate<decltype(m)>(ctx.exec, o.begin, o.end, particles_, inv);
+    });
+    std::ostringstream os;
+    os << "mpm object '" << o.name << "': " << count << " particle" << (count == 1 ? "" : "s")
+       << (inv ? " inverted (volume ratio J = det F <= 0)" : " collapsed (volume ratio 0 < J < 1e-3)")
+       << " at t = " << first_t << " s, the first particle " << (p >= 0 ? original_index(p) - o.begin : -1)
+       << " (least J " << min_J << "); the material is too soft for its load or the step too large there: "
+          "summary.json counts them (mpm counters inverted_particles_max, collapsed_particles_max, min_J)";
+    warnings_.push_back(os.str());
+  };
+  warn(true, inverted, d.first_inverted_t);
+  warn(false, collapsed, d.first_collapsed_t);
+}
+
+std::vector<std::pair<std::string, double>> MpmSolver::counters() const {
+  std::vector<std::pair<std::string, double>> c;
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    const Degenerate& d = degenerate_[k];
+    const std::string& n = objects_[k].name;
+    c.push_back({"inverted_particles_max." + n, d.inverted_max});
+    c.push_back({"collapsed_particles_max." + n, d.collapsed_max});
+    c.push_back({"min_J." + n, d.min_J});
+    if (d.first_inverted_t >= 0) c.push_back({"first_inverted_s." + n, d.first_inverted_t});
+    if (d.first_collapsed_t >= 0) c.push_back({"first_collapsed_s." + n, d.first_collapsed_t});
+  }
+  return c;
 }
 
 void MpmSolver::check(const StepContext& ctx) const {
   if (max_v2_ < mpm::non_finite_flag<Real>()) return;
   const double t = ctx.t_end(), dt = ctx.dt;
-  const ExecSpace& exec = ctx.exec;
-  for (const ObjectRange& o : objects_) {
-    const int bad = with_material(o, [&](auto m, const auto&) {
-      return mpm::first_nonfinite<decltype(m)>(exec, o.begin, o.end, particles_);
-    });
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    const int bad = first_bad_[k];  // G2P's least flagged particle of this object
     if (bad < 0) continue;
+    const ObjectRange& o = objects_[k];
     std::ostringstream os;
     os << "numerical failure: object '" << o.name << "' (mpm), particle " << (original_index(bad) - o.begin)
-       << ", has a non-finite position, velocity or deformation (F or J) at t = " << t
-       << " s (last substep dt = " << dt << " s). Try a smaller simulation.max_dt or cfl.";
+       << ", has a non-finite position, velocity or deformation (F or J), or a speed or speed change of 1e15 m/s "
+          "or more, at t = "
+       << t << " s (last substep dt = " << dt << " s). Try a smaller simulation.max_dt or cfl.";
+    const Degenerate& d = degenerate_[k];
+    if (d.first_collapsed_t >= 0 || d.first_inverted_t >= 0)
+      os << " Before it, particles of '" << o.name << "' had collapsed or inverted (from t = "
+         << (d.first_collapsed_t >= 0 && (d.first_inverted_t < 0 || d.first_collapsed_t < d.first_inverted_t)
+                 ? d.first_collapsed_t
+                 : d.first_inverted_t)
+         << " s): the material is too soft for its load (an impact beyond its stiffness crushes it).";
     throw NumericalError(os.str());
   }
-  // Finite but off the grid would already be clamped; reaching here means the flag came from
-  // a particle whose stencil left the grid, which only non-finite input can produce.
-  throw NumericalError("numerical failure in mpm at t = " + std::to_string(t) + " s: a particle left the grid");
+  throw NumericalError("numerical failure in mpm at t = " + std::to_string(t) + " s: a particle's state is not finite");
 }
 
 void MpmSolver::append_state(StateFrame& frame) const {

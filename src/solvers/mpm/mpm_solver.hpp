@@ -62,6 +62,10 @@ class MpmSolver final : public Solver {
   void append_state(StateFrame& frame) const override;
   void append_gaussians(GaussianCloud& cloud) const override;
   EnergyBudget energy() const override;
+  // Inverted (J <= 0) and collapsed (0 < J < 1e-3) particles per object: a warning the first time
+  // each happens (object, particle, time), and counters for summary.json.
+  std::vector<std::string> warnings() const override { return warnings_; }
+  std::vector<std::pair<std::string, double>> counters() const override;
 
   const Particles& particles() const { return particles_; }
   Particles& particles() { return particles_; }
@@ -116,7 +120,20 @@ class MpmSolver final : public Solver {
   void maybe_resort(const StepContext& ctx);
   void gather_kinematic(const ExecSpace& exec, const Kokkos::View<int*, Device>& order);  // F and J rows
   std::size_t resort_device_bytes() const;  // cell list, order, original index, gather scratch
+  // The next time step's motion bound (stable_dt): the last G2P's largest |v|^2 and largest
+  // velocity change |dv|^2 over that substep of length last_dt_.
   Real max_v2_ = 0;
+  Real max_dv2_ = 0;
+  double last_dt_ = 0;
+  // Per object: the most particles inverted / collapsed at the end of one substep, the least J
+  // seen, and when each first happened (< 0: never).
+  struct Degenerate {
+    double inverted_max = 0, collapsed_max = 0, min_J = 1, first_inverted_t = -1, first_collapsed_t = -1;
+  };
+  std::vector<Degenerate> degenerate_;
+  std::vector<int> first_bad_;  // per object: the last G2P's least flagged particle (-1: none)
+  std::vector<std::string> warnings_;
+  void note_degenerate(const StepContext& ctx, std::size_t object, int inverted, int collapsed, double min_J);
   bool timing_ = false;
   StageTimes times_;
   void lap(double& bucket, std::chrono::steady_clock::time_point& t) const;  // from the last G2P; >= non_finite_flag when a particle went bad
