@@ -257,7 +257,8 @@ TEST(Mesh, NanVertexIsAnInputError) {
 
 TEST(Mesh, UnreadableAndMissingFilesAreInputErrors) {
   const std::string p = tmpdir() + "/garbage.stl";
-  write_text(p, std::string("\x01\x02garbage that is no mesh\xff\xfe", 30));
+  static const char garbage[] = "\x01\x02garbage that is no mesh\xff\xfe";
+  write_text(p, std::string(garbage, sizeof garbage - 1));  // every byte but the terminator
   const std::string e = input_error_of([&] { load_mesh(p); });
   EXPECT_NE(e.find(p), std::string::npos) << e;
   const std::string q = tmpdir() + "/missing.obj";

@@ -232,6 +232,11 @@ size = [0.2, 0.2, 0.2]
 gaussian_spacing = 0.01
 [object.material]
 density = 500
+[[object]]
+name = "arm"
+solver = "rigid"
+robot = ")" + std::string(SPLATSIM_SHARED_DIR) + R"(/data/robots/pybullet_kuka_iiwa/model.urdf"
+gaussian_spacing = 0.01
 )";
   test::SceneWorld w(text);
   w.world->substep(1e-4);  // what the first substep allocates too (cell lists, re-sort arrays)

@@ -1,5 +1,6 @@
-// The rigid solver's memory estimate (SolverInfo::memory): the Gaussians riding its bodies, the
-// only device arrays it sizes by the scene (device_bytes()); the articulations live on the host.
+// The rigid solver's memory estimate (SolverInfo::memory): the Gaussians riding its bodies (splat
+// Gaussians, shape and robot surfels), the only device arrays it sizes by the scene
+// (device_bytes()); the articulations live on the host.
 #include <algorithm>
 #include <cmath>
 
@@ -7,6 +8,7 @@
 #include "common/bytes.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/rigid/rigid_keys.hpp"
+#include "solvers/rigid/rigid_setup.hpp"
 #include "solvers/rigid/rigid_solver.hpp"
 #include "solvers/rigid/surface_gaussians.hpp"
 
@@ -31,13 +33,18 @@ double shape_area(const ObjectSpec& o, const Assets& assets, int id) {
 
 MemoryEstimate rigid_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects) {
   double splat_riders = 0, surfels = 0;
-  int robots = 0;
   for (int id : objects) {
     const ObjectSpec& o = scene.objects[static_cast<std::size_t>(id)];
     const RigidObjectSpec& r = rigid_spec(o);
-    if (o.from_splat) splat_riders += double(assets.object_gaussians[static_cast<std::size_t>(id)].size());
-    else if (!r.robot.empty()) ++robots;
-    else if (r.gaussian_spacing > 0)  // beyond the cap per shape, creating the solver names the key (bad input)
+    if (o.from_splat) {
+      splat_riders += double(assets.object_gaussians[static_cast<std::size_t>(id)].size());
+    } else if (!r.robot.empty()) {
+      if (r.gaussian_spacing > 0) {  // the robot file is read twice (here and by the solver): small next to a run
+        std::vector<std::string> ignored;  // the solver prints them
+        const rigid::ArticulationModel m = load_robot_model(o, "object[" + std::to_string(id) + "]", ignored);
+        surfels += surfel_count(m, 0, int(m.shapes.size()), r.gaussian_spacing);
+      }
+    } else if (r.gaussian_spacing > 0)  // beyond the cap per shape, creating the solver names the key (bad input)
       surfels += std::min(kMaxSurfelsPerShape, std::ceil(shape_area(o, assets, id) / (r.gaussian_spacing * r.gaussian_spacing)));
   }
   // Per rider: position and deformation (12 reals), rest scale and rotation (7 floats); a splat's
@@ -48,7 +55,6 @@ MemoryEstimate rigid_memory_estimate(const Scene& scene, const Assets& assets, c
   MemoryEstimate e;
   e.bytes = static_cast<std::size_t>(std::min(bytes, 1.8e19));
   e.detail = "~" + format_count(riders) + " Gaussians riding the bodies " + format_bytes(bytes);
-  if (robots > 0) e.detail += " (the surfels of " + std::to_string(robots) + " robot(s) not estimated)";
   return e;
 }
 

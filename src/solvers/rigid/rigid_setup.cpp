@@ -292,6 +292,10 @@ int find_joint(const ArticulationModel& m, const rigid::ArticulationRange& r, co
 
 }  // namespace
 
+ArticulationModel load_robot_model(const ObjectSpec& o, const std::string& key, std::vector<std::string>& warnings) {
+  return load_robot(o, key, warnings);
+}
+
 RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids) {
   RigidSetup s;
   s.model = rigid::empty_world();

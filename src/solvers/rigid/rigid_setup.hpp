@@ -42,6 +42,10 @@ struct RigidSetup {
 
 RigidSetup prepare_rigid_objects(const Scene& scene, const Assets& assets, const std::vector<int>& ids);
 
+// The robot file of a rigid object (`robot` key) as a model, its warnings appended; bad input
+// throws a SceneError at `key`.robot. prepare_rigid_objects uses it; so does the memory estimate.
+rigid::ArticulationModel load_robot_model(const ObjectSpec& o, const std::string& key, std::vector<std::string>& warnings);
+
 // What `splatsim plan` checks (SolverInfo::validate): prepare_rigid_objects, which loads every
 // robot file and checks every key and collision mesh a run checks, without baking SDFs or
 // building a solver. Returns the warnings the solver would print.

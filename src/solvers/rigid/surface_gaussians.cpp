@@ -23,6 +23,51 @@ struct Surfel {
   V3 x, n;  // shape frame
 };
 
+double mesh_surface_area(const rigid::ShapeMesh& mesh) {
+  double total = 0;
+  for (std::size_t t = 0; t + 2 < mesh.triangles.size(); t += 3) {
+    const V3 &a = mesh.vertices[mesh.triangles[t]], &b = mesh.vertices[mesh.triangles[t + 1]],
+             &c = mesh.vertices[mesh.triangles[t + 2]];
+    total += 0.5 * norm(cross(b - a, c - a));
+  }
+  return total;
+}
+
+// The area sample_shape covers (m^2); 0 for a mesh shape without triangles.
+double shape_area(const rigid::CollisionShape& s, const rigid::ShapeMesh* mesh) {
+  const double kPi = 3.14159265358979323846;
+  const V3& z = s.size;
+  switch (s.type) {
+    case rigid::ShapeType::Sphere: return 4 * kPi * z[0] * z[0];
+    case rigid::ShapeType::Box: return 8 * (z[1] * z[2] + z[0] * z[2] + z[0] * z[1]);
+    case rigid::ShapeType::Capsule: return 2 * kPi * z[0] * 2 * z[1] + 4 * kPi * z[0] * z[0];
+    case rigid::ShapeType::Cylinder: return 2 * kPi * z[0] * 2 * z[1] + 2 * kPi * z[0] * z[0];
+    case rigid::ShapeType::Mesh: return mesh ? mesh_surface_area(*mesh) : 0;
+  }
+  return 0;
+}
+
+// Which shapes are drawn. What the robot looks like: a link (or the world-fixed base, -1) with
+// visual-only shapes (MJCF contype = conaffinity = 0, URDF <visual>) shows those; a link without
+// shows its collision shapes.
+std::vector<char> drawn_shapes(const rigid::ArticulationModel& m, int shape_begin, int shape_end) {
+  std::vector<char> has_visual(m.links.size() + 1, 0);
+  for (int k = shape_begin; k < shape_end; ++k) {
+    const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
+    if (!rigid::shape_collides(s)) has_visual[static_cast<std::size_t>(s.link + 1)] = 1;
+  }
+  std::vector<char> drawn(static_cast<std::size_t>(std::max(0, shape_end - shape_begin)), 0);
+  for (int k = shape_begin; k < shape_end; ++k) {
+    const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
+    drawn[static_cast<std::size_t>(k - shape_begin)] = rigid::shape_collides(s) != bool(has_visual[static_cast<std::size_t>(s.link + 1)]);
+  }
+  return drawn;
+}
+
+const rigid::ShapeMesh* mesh_of(const rigid::ArticulationModel& m, const rigid::CollisionShape& s) {
+  return s.mesh >= 0 ? &m.meshes[static_cast<std::size_t>(s.mesh)] : nullptr;
+}
+
 // Area-uniform points with outward normals on one shape, in its own frame.
 void sample_shape(const rigid::CollisionShape& s, const rigid::ShapeMesh* mesh, double spacing, std::mt19937_64& rng,
                   std::vector<Surfel>& out) {
@@ -30,7 +75,7 @@ void sample_shape(const rigid::CollisionShape& s, const rigid::ShapeMesh* mesh, 
   std::normal_distribution<double> g(0, 1);
   const double kPi = 3.14159265358979323846;
   auto count = [&](double area) {  // in double first: a large shape at a fine spacing overflows an int
-    const double n = std::ceil(area / (spacing * spacing));
+    const double n = std::ceil(area / (spacing * spacing));  // = surfel_count's term for this shape
     if (!(n <= kMaxSurfelsPerShape))
       throw SurfelCountError(fmt_count(n) + " surface Gaussians for a shape of " + fmt_count(area) +
                              " m^2 at gaussian_spacing = " + fmt_count(spacing) + " m (at most " +
@@ -145,20 +190,13 @@ void append_surface_gaussians(const rigid::ArticulationModel& m, const std::vect
   const float logit = static_cast<float>(std::log(opacity / (1 - opacity)));
   const float ls_t = static_cast<float>(std::log(0.6 * spacing)), ls_n = static_cast<float>(std::log(0.1 * spacing));
   std::vector<Surfel> surfels;
-  // What the robot looks like: a link (or the world-fixed base, -1) with visual-only shapes
-  // (MJCF contype = conaffinity = 0, URDF <visual>) shows those; a link without shows its
-  // collision shapes.
-  std::vector<char> has_visual(m.links.size() + 1, 0);
+  const std::vector<char> drawn = drawn_shapes(m, shape_begin, shape_end);
   for (int k = shape_begin; k < shape_end; ++k) {
     const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
-    if (!rigid::shape_collides(s)) has_visual[static_cast<std::size_t>(s.link + 1)] = 1;
-  }
-  for (int k = shape_begin; k < shape_end; ++k) {
-    const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
-    if (rigid::shape_collides(s) == bool(has_visual[static_cast<std::size_t>(s.link + 1)])) continue;
+    if (!drawn[static_cast<std::size_t>(k - shape_begin)]) continue;
     std::mt19937_64 rng(seed * 1000003ull + static_cast<std::uint64_t>(k));
     surfels.clear();
-    sample_shape(s, s.mesh >= 0 ? &m.meshes[static_cast<std::size_t>(s.mesh)] : nullptr, spacing, rng, surfels);
+    sample_shape(s, mesh_of(m, s), spacing, rng, surfels);
     // Shape frame -> world at the start.
     const M3 Rs = rigid::quat_to_mat(s.quat);
     M3 R = Rs;
@@ -183,6 +221,16 @@ void append_surface_gaussians(const rigid::ArticulationModel& m, const std::vect
       out.link.push_back(s.link);
     }
   }
+}
+
+double surfel_count(const rigid::ArticulationModel& m, int shape_begin, int shape_end, double spacing) {
+  const std::vector<char> drawn = drawn_shapes(m, shape_begin, shape_end);
+  double n = 0;
+  for (int k = shape_begin; k < shape_end; ++k) {
+    const rigid::CollisionShape& s = m.shapes[static_cast<std::size_t>(k)];
+    if (drawn[static_cast<std::size_t>(k - shape_begin)]) n += std::ceil(shape_area(s, mesh_of(m, s)) / (spacing * spacing));
+  }
+  return n;
 }
 
 }  // namespace splatsim

@@ -33,4 +33,8 @@ void append_surface_gaussians(const rigid::ArticulationModel& m, const std::vect
                               int shape_end, double spacing, const Vec3d& color, double opacity, std::uint64_t seed,
                               SurfaceGaussians& out);
 
+// How many surfels append_surface_gaussians makes for those shapes (the memory estimate's count;
+// in double, uncapped).
+double surfel_count(const rigid::ArticulationModel& m, int shape_begin, int shape_end, double spacing);
+
 }  // namespace splatsim
