@@ -24,8 +24,8 @@ namespace splatsim {
 struct MemoryEstimate;
 
 // The device memory RigidSolver would allocate for these objects (SolverInfo::memory): the Gaussians
-// riding the bodies (surfels at gaussian_spacing over a shape's area, or a splat body's Gaussians),
-// as device_bytes() counts them. Robots' surfels are not estimated (their files are not read).
+// riding the bodies (surfels at gaussian_spacing over a shape's or a robot's drawn area, or a splat
+// body's Gaussians), as device_bytes() counts them; robot files are read for it.
 MemoryEstimate rigid_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects);
 
 class RigidSolver final : public Solver {
