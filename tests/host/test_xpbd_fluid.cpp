@@ -4,8 +4,10 @@
 // Jacobi-from-snapshot structure of every PBF kernel.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "solvers/xpbd/xpbd_solver.hpp"
 #include "support/scene_world.hpp"
@@ -51,6 +53,61 @@ TEST(XpbdFluid, TankKeepsItsRestDensityWithinOnePercent) {
   EXPECT_GT(top, 0.16 - 0.02);
 }
 
+// Issue 12: a 1 m water column released in a tank's corner with the solver's default 20 substeps x
+// 1 iteration. Without relaxation of the Jacobi density solve (eps ~ 0) its interior rings up
+// within steps: the top rose 5 cm in 0.05 s and particles reached 1.4 m/s at t = 0.01 s (16 x 16 x 50;
+// the 40 x 50 x 50 bench column reached 160 m/s in 3 steps). The column may only fall: its top
+// stays put, and the energy (kinetic + potential) never exceeds the initial one.
+TEST(XpbdFluid, TallColumnIsStableWithTheDefaultSubsteps) {
+  XpbdModel m;
+  const double s = 0.02;
+  const int res[3] = {16, 16, 50};  // 12,800 particles, 0.3 x 0.3 x 0.98 m
+  FluidParams p;  // 1000 kg/m^3, XSPH 0.01
+  const Vec3d size{s * (res[0] - 1), s * (res[1] - 1), s * (res[2] - 1)};
+  add_fluid_block(m, "water", {s / 2 + size[0] / 2, s / 2 + size[1] / 2, s / 2 + size[2] / 2}, size, res, p, {0.2, 0.4, 0.9}, 0.9);
+  const std::vector<double> inv_mass = m.inv_mass;
+  Domain d;
+  d.min = {0, 0, 0};
+  d.max = {1.2, 1.2, 1.5};
+  const XpbdSettings defaults;
+  ASSERT_EQ(defaults.substeps, 20);
+  ASSERT_EQ(defaults.iterations, 1);
+  XpbdSolver solver(defaults, {0, 0, -9.81}, d, std::move(m));
+  const double g = 9.81;
+  auto energy = [&] {
+    const std::vector<Vec3d> x = solver.positions(), v = solver.velocities();
+    double e = 0;
+    for (size_t i = 0; i < x.size(); ++i)
+      e += (0.5 * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]) + g * x[i][2]) / inv_mass[i];
+    return e;
+  };
+  auto top = [&] {
+    double z = 0;
+    for (const Vec3d& q : solver.positions()) z = std::max(z, q[2]);
+    return z;
+  };
+  const double e0 = energy(), top0 = top();
+  StepContext ctx;
+  ctx.dt = 1.0 / 200;
+  double worst_gain = -1e30, highest = 0, fastest = 0;
+  for (int k = 0; k < 10; ++k) {  // 0.05 s
+    ctx.t = k * ctx.dt;
+    solver.project(ctx);
+    solver.check(ctx);
+    worst_gain = std::max(worst_gain, (energy() - e0) / e0);
+    highest = std::max(highest, top());
+    for (const Vec3d& v : solver.velocities()) fastest = std::max(fastest, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  }
+  std::printf("tall column, 20 x 1: top %.4f m (%.4f at the start), energy gain at most %.2e of E0, fastest %.3f m/s\n", highest, top0,
+              worst_gain, fastest);
+  // Unrelaxed: top 1.038 m, gain 2.6e-3 E0 (12 % of the kinetic energy at 0.05 s), 1.37 m/s.
+  // Relaxed: the top only falls; 20 x 1 gains 5.4e-4 E0 (the kinetic energy is 2.5 % above the
+  // potential energy released; 5 x 4 loses 3 %), fastest 1.12 m/s.
+  EXPECT_LT(highest, top0 + 1e-3);
+  EXPECT_LT(worst_gain, 1e-3);
+  EXPECT_LT(fastest, 1.5);  // free fall from the top to the floor would be sqrt(2 g H) = 4.4 m/s
+}
+
 TEST(XpbdFluid, SceneBoxBecomesAFluidBlockWithGaussians) {
   const std::string text = R"([simulation]
 duration = 0.02
@@ -76,6 +133,13 @@ color = [0.2, 0.4, 0.9]
   s.append_gaussians(g);
   EXPECT_EQ(g.count, 216u);
   EXPECT_NEAR(g.scale[0], std::log(0.01), 1e-6);  // sigma = spacing / 2
+  // The plan's memory estimate against what the solver allocated (its neighbour list included).
+  const PlanMemory& est = w.world->memory_estimate();
+  ASSERT_EQ(est.solvers.size(), 1u);
+  const double ratio = double(est.solvers[0].estimate.bytes) / double(s.device_bytes());
+  std::printf("xpbd fluid: estimated %zu B, allocated %zu B: ratio %.3f\n", est.solvers[0].estimate.bytes, s.device_bytes(), ratio);
+  EXPECT_GT(ratio, 0.75);
+  EXPECT_LT(ratio, 1.33);
 }
 
 }  // namespace

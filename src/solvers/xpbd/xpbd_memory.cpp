@@ -56,11 +56,12 @@ MemoryEstimate xpbd_memory_estimate(const Scene& scene, const Assets& assets, co
     particles += n;
   }
   // Per particle: the state (11 reals); with self-collision its flag, rest and snapshot positions
-  // and cell list entries; with a fluid its flag, density, multiplier and velocity snapshot.
+  // and cell list entries; with a fluid its flag, density, multiplier, velocity snapshot and
+  // neighbour list (its initial slots and count).
   double per_particle = 11 * R;
   if (self || fluid) per_particle += 3 * R + 2 * I;
   if (self) per_particle += 3 * R + I;
-  if (fluid) per_particle += 5 * R + I;
+  if (fluid) per_particle += 5 * R + (2 + XpbdSolver::kPbfInitialNeighbours) * I;
   bytes += particles * per_particle;
   MemoryEstimate e;
   e.bytes = static_cast<std::size_t>(std::min(bytes, 1.8e19));

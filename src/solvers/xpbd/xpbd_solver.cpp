@@ -182,6 +182,8 @@ void XpbdSolver::setup(XpbdModel model) {
     pbf_lambda_ = decltype(pbf_lambda_)("splatsim::xpbd::pbf_lambda", n);
     pbf_rho_ = decltype(pbf_rho_)("splatsim::xpbd::pbf_rho", n);
     vsnapshot_ = decltype(vsnapshot_)("splatsim::xpbd::vsnapshot", n);
+    pbf_nbr_ = decltype(pbf_nbr_)("splatsim::xpbd::pbf_nbr", n, kPbfInitialNeighbours);
+    pbf_nbr_count_ = decltype(pbf_nbr_count_)("splatsim::xpbd::pbf_nbr_count", n);
     if (snapshot_.extent(0) == 0) snapshot_ = decltype(snapshot_)("splatsim::xpbd::snapshot", n);
     auto hf = Kokkos::create_mirror_view(fluid_flag_);
     for (int i = 0; i < n; ++i) hf(i) = 0;
@@ -205,7 +207,13 @@ void XpbdSolver::setup(XpbdModel model) {
         }
     pbf_.rho0 = Real(rho0);
     pbf_.d0 = Real(grad2 / (rho0 * rho0));
-    pbf_.eps = Real(1e-6);  // far below the denominators (~1e3 at 2 cm spacing): only keeps isolated particles finite
+    // Relaxation of the Jacobi density solve (Macklin & Mueller's CFM epsilon), eps = 1.25 d0: an
+    // interior particle moves omega = 1 / 2.25 = 0.44 of its Jacobi step. Unrelaxed, the steepest
+    // mode of the lattice (wavelength ~6 spacings along a diagonal) is over-corrected f = 2.8 times
+    // its error; one iteration per substep then amplifies it wherever omega f > 4/3 (position and
+    // velocity from positions: the error's factor per substep q = 1 - omega f needs q >= -1/3),
+    // so a wide 1 m column at 20 x 1 rang up to 160 m/s in 3 steps. omega f = 1.25 here.
+    pbf_.eps = Real(1.25 * grad2 / (rho0 * rho0));
   }
   triangles_ = decltype(triangles_)("splatsim::xpbd::triangles", model_.triangles.size());
   auto ht = Kokkos::create_mirror_view(triangles_);
@@ -221,6 +229,9 @@ std::size_t XpbdSolver::device_bytes() const {
   b += jacobi_dx_.span() * sizeof(Real) + jacobi_inv_count_.span() * sizeof(Real) + triangles_.span() * sizeof(int);
   b += self_flag_.span() * sizeof(int) + (rest_.span() + snapshot_.span()) * sizeof(Real) +
        (cells_.cell.span() + cells_.count.span() + cells_.start.span() + cells_.order.span()) * sizeof(int);
+  b += (fluid_flag_.span() + pbf_nbr_.span() + pbf_nbr_count_.span()) * sizeof(int) +
+       (pbf_lambda_.span() + pbf_rho_.span() + vsnapshot_.span()) * sizeof(Real) +
+       (pbf_cells_.cell.span() + pbf_cells_.count.span() + pbf_cells_.start.span() + pbf_cells_.order.span()) * sizeof(int);
   return b;
 }
 
@@ -286,17 +297,24 @@ void XpbdSolver::self_collision(const ExecSpace& exec) {
 void XpbdSolver::pbf_neighbours(const ExecSpace& exec) {
   pbf_grid_ = bbox_grid(exec, pbf_.h);
   spatial::build_cell_list(exec, particles_.x, 0, particles_.size(), pbf_grid_, pbf_cells_);
+  // The substep's neighbour list, read by its lambda, move and XSPH passes (grown when a list overflows).
+  for (;;) {
+    const int most = xpbd::pbf_neighbours(exec, particles_.x, fluid_flag_, pbf_cells_, pbf_grid_, pbf_.h, pbf_nbr_, pbf_nbr_count_);
+    if (most <= static_cast<int>(pbf_nbr_.extent(1))) break;
+    pbf_nbr_ = decltype(pbf_nbr_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::xpbd::pbf_nbr"),
+                                  static_cast<size_t>(particles_.size()), static_cast<size_t>(most + 16));
+  }
 }
 
 void XpbdSolver::pbf_step(const ExecSpace& exec) {
   Kokkos::deep_copy(exec, snapshot_, particles_.x);
-  xpbd::pbf_lambda(exec, snapshot_, fluid_flag_, pbf_cells_, pbf_grid_, pbf_, pbf_lambda_, pbf_rho_);
-  xpbd::pbf_move(exec, particles_.x, snapshot_, particles_.w, fluid_flag_, pbf_cells_, pbf_grid_, pbf_, pbf_lambda_);
+  xpbd::pbf_lambda(exec, snapshot_, fluid_flag_, pbf_nbr_, pbf_nbr_count_, pbf_, pbf_lambda_, pbf_rho_);
+  xpbd::pbf_move(exec, particles_.x, snapshot_, particles_.w, fluid_flag_, pbf_nbr_, pbf_nbr_count_, pbf_, pbf_lambda_);
 }
 
 void XpbdSolver::pbf_viscosity(const ExecSpace& exec) {
   Kokkos::deep_copy(exec, vsnapshot_, particles_.v);
-  xpbd::pbf_xsph(exec, particles_.x, particles_.v, vsnapshot_, fluid_flag_, pbf_cells_, pbf_grid_, pbf_);
+  xpbd::pbf_xsph(exec, particles_.x, particles_.v, vsnapshot_, fluid_flag_, pbf_nbr_, pbf_nbr_count_, pbf_);
 }
 
 std::vector<double> XpbdSolver::fluid_density() const {

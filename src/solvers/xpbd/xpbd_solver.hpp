@@ -39,6 +39,9 @@ class XpbdSolver final : public Solver {
  public:
   using Particles = xpbd::Particles<Real, Device>;
   using Sets = XpbdSetsOf<XpbdConstraints>::type;
+  // Slots per fluid particle in the PBF neighbour list (26 within h on the initial lattice, ~34
+  // once it disorders); grown when a list overflows.
+  static constexpr int kPbfInitialNeighbours = 48;
 
   // `model` is coloured here (colour_constraints) unless it already is.
   XpbdSolver(const Scene& scene, const Assets& assets, XpbdModel model);
@@ -101,8 +104,10 @@ class XpbdSolver final : public Solver {
   Kokkos::View<Real*, Device> pbf_lambda_, pbf_rho_;
   Kokkos::View<Real* [3], Device> vsnapshot_;
   xpbd::PbfParams<Real> pbf_;
-  spatial::CellList<Device> pbf_cells_;  // neighbours of the fluid particles, per substep
+  spatial::CellList<Device> pbf_cells_;  // binning of the particles, per substep
   spatial::CellGrid<Real> pbf_grid_{};
+  Kokkos::View<int**, Device> pbf_nbr_;      // per fluid particle its neighbours within h, per substep
+  Kokkos::View<int*, Device> pbf_nbr_count_;
   void pbf_neighbours(const ExecSpace& exec);
   void pbf_step(const ExecSpace& exec);
   void pbf_viscosity(const ExecSpace& exec);
