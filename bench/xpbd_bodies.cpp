@@ -1,8 +1,9 @@
 // XPBD throughput on volumetric objects (issue 12), Gauss-Seidel by colour, steps of dt = 1/200 s:
 //   pbf   a dam break: a 40 x 50 x 50 lattice (100,000 particles, 2 cm apart, kernel radius 4 cm)
 //         of water (add_fluid_block, 1000 kg/m^3, XSPH 0.01) in the corner of a 2.4 x 1.0 x 1.5 m
-//         tank (slip walls), 5 substeps x 4 iterations (the fluid test's split; with the solver's
-//         default 20 x 1 this column blows up within 3 steps, 160 m/s). Error: the density
+//         tank (slip walls), 5 substeps x 4 iterations (the fluid test's split, kept for the rows'
+//         history; --substeps 20 --iterations 1 runs the solver's default, stable since the density
+//         solve is relaxed: before, it blew up within 3 steps, 160 m/s). Error: the density
 //         constraint's compression C = max(rho / rho0 - 1, 0) at the last projection (mean, max),
 //         and |rho / rho0 - 1| (dominated by the free surface's under-density, which PBF leaves);
 //   tets  a 0.4 x 0.4 x 0.42 m lattice box of 20 x 20 x 21 cells (add_soft_body, Kuhn: 50,400

@@ -52,31 +52,35 @@ KOKKOS_INLINE_FUNCTION void spiky_grad(const T d[3], T r, T h, T g[3]) {
   for (int a = 0; a < 3; ++a) g[a] = s * d[a];
 }
 
-// Calls f(j) for every particle j != i in the 27 cells around x.
+// Calls f(j) for every particle j != i in the (2 reach + 1)^3 cells around x (cells of size >=
+// h / reach cover the kernel radius h). A row of cells along z is consecutive in the flat index,
+// and so are its members in `order`: one range per row (reach 2, cells of h/2: 15.6 h^3 of
+// candidates against 27 h^3 for the 27 cells of size h).
 template <class T, class Device, class F>
 KOKKOS_INLINE_FUNCTION void for_neighbours(const spatial::CellGrid<T>& g, const Kokkos::View<int*, Device>& start,
-                                           const Kokkos::View<int*, Device>& order, const T x[3], int i, F&& f) {
-  int c[3];
-  for (int a = 0; a < 3; ++a) c[a] = g.axis_cell(a, x[a]);
-  for (int di = -1; di <= 1; ++di)
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int dk = -1; dk <= 1; ++dk) {
-        const int ci = c[0] + di, cj = c[1] + dj, ck = c[2] + dk;
-        if (ci < 0 || cj < 0 || ck < 0 || ci >= g.n[0] || cj >= g.n[1] || ck >= g.n[2]) continue;
-        const int cell = g.flat(ci, cj, ck);
-        for (int s = start(cell); s < start(cell + 1); ++s) {
-          const int j = order(s);
-          if (j != i) f(j);
-        }
+                                           const Kokkos::View<int*, Device>& order, const T x[3], int i, int reach,
+                                           F&& f) {
+  const int ci = g.axis_cell(0, x[0]), cj = g.axis_cell(1, x[1]), ck = g.axis_cell(2, x[2]);
+  const int k0 = ck - reach > 0 ? ck - reach : 0, k1 = ck + reach < g.n[2] ? ck + reach : g.n[2] - 1;
+  for (int a = ci - reach; a <= ci + reach; ++a) {
+    if (a < 0 || a >= g.n[0]) continue;
+    for (int b = cj - reach; b <= cj + reach; ++b) {
+      if (b < 0 || b >= g.n[1]) continue;
+      const int s1 = start(g.flat(a, b, k1) + 1);
+      for (int s = start(g.flat(a, b, k0)); s < s1; ++s) {
+        const int j = order(s);
+        if (j != i) f(j);
       }
+    }
+  }
 }
 
 // nbr(i, 0 .. count(i) - 1): the fluid particles j != i with |x_i - x_j| < h, for every fluid
-// particle i (count 0 for the others). Returns the largest count found: the lists keep at most
+// particle i (count 0 for the others), from a cell list with cells of size >= h / reach. Returns the largest count found: the lists keep at most
 // nbr.extent(1) entries, so a larger return value means the caller must grow nbr and rerun.
 template <class Exec, class T, class Device>
 int pbf_neighbours(const Exec& exec, const Kokkos::View<T* [3], Device>& x, const Kokkos::View<int*, Device>& fluid,
-                   const spatial::CellList<Device>& list, const spatial::CellGrid<T>& g, T h,
+                   const spatial::CellList<Device>& list, const spatial::CellGrid<T>& g, int reach, T h,
                    const Kokkos::View<int**, Device>& nbr, const Kokkos::View<int*, Device>& count) {
   const auto start = list.start;
   const auto order = list.order;
@@ -89,7 +93,7 @@ int pbf_neighbours(const Exec& exec, const Kokkos::View<T* [3], Device>& x, cons
         int k = 0;
         if (fluid(i)) {
           const T xi[3] = {x(i, 0), x(i, 1), x(i, 2)};
-          for_neighbours<T, Device>(g, start, order, xi, i, [&](int j) {
+          for_neighbours<T, Device>(g, start, order, xi, i, reach, [&](int j) {
             if (!fluid(j)) return;
             T r2 = T(0);
             for (int a = 0; a < 3; ++a) r2 += (xi[a] - x(j, a)) * (xi[a] - x(j, a));

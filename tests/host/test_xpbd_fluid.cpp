@@ -1,15 +1,21 @@
 // Position-based fluids in the XPBD solver (Macklin & Mueller 2013; issue 12): a water block
 // settles in a tank and keeps its rest density (the compression the density constraints correct,
-// mean and worst); the scene path builds a fluid block; 1 thread = 2 threads is covered by the
-// Jacobi-from-snapshot structure of every PBF kernel.
+// mean and worst); a tall column is stable with the default substeps; the scene path builds a
+// fluid block (and its memory estimate matches); 1 thread = 2 threads bit for bit (every PBF kernel
+// reads a snapshot, the neighbour lists are in cell-walk order).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <vector>
 
 #include "solvers/xpbd/xpbd_solver.hpp"
+#include "support/hdf5_dataset.hpp"
 #include "support/scene_world.hpp"
 
 namespace splatsim {
@@ -140,6 +146,56 @@ color = [0.2, 0.4, 0.9]
   std::printf("xpbd fluid: estimated %zu B, allocated %zu B: ratio %.3f\n", est.solvers[0].estimate.bytes, s.device_bytes(), ratio);
   EXPECT_GT(ratio, 0.75);
   EXPECT_LT(ratio, 1.33);
+}
+
+// A dam break through the CLI with 1 and 2 threads: the same bits (the neighbour lists, built in
+// parallel, hold each particle's neighbours in the same order whatever the thread count).
+TEST(XpbdFluid, TwoThreadsEqualOneThread) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("splatsim_pbf_threads_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "dam.toml") << R"([simulation]
+duration = 0.1
+fps = 50
+max_dt = 0.005
+
+[domain]
+min = [0, 0, 0]
+max = [0.6, 0.2, 0.4]
+
+[[object]]
+name = "water"
+solver = "xpbd"
+kind = "fluid"
+shape = "box"
+center = [0.1, 0.1, 0.15]
+size = [0.18, 0.18, 0.28]
+resolution = [10, 10, 15]
+density = 1000
+)";
+  }
+  std::vector<double> x[2], v[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const fs::path out = dir / ("out" + std::to_string(threads));
+    const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " OMP_PROC_BIND=false \"" + SPLATSIM_EXE +
+                            "\" run \"" + (dir / "dam.toml").string() + "\" --out \"" + out.string() + "\" --quiet > \"" +
+                            (dir / "log.txt").string() + "\" 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    x[threads - 1] = test::read_dataset(out / "state/frame_00005.h5", "/objects/water/x");
+    v[threads - 1] = test::read_dataset(out / "state/frame_00005.h5", "/objects/water/v");
+  }
+  ASSERT_EQ(x[0].size(), size_t(3 * 1500));
+  ASSERT_EQ(x[0].size(), x[1].size());
+  size_t differ = 0;
+  double front = 0;
+  for (size_t i = 0; i < x[0].size(); ++i) differ += x[0][i] != x[1][i] || v[0][i] != v[1][i];
+  for (size_t i = 0; i < x[0].size(); i += 3) front = std::max(front, x[0][i]);
+  EXPECT_EQ(differ, 0u);
+  std::printf("PBF dam break, 0.1 s: front at x = %.3f m (0.19 m at the start)\n", front);
+  EXPECT_GT(front, 0.25);  // the column has collapsed along x
+  fs::remove_all(dir);
 }
 
 }  // namespace

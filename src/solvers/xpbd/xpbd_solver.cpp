@@ -290,16 +290,19 @@ void XpbdSolver::self_collision(const ExecSpace& exec) {
   xpbd::self_collide(exec, particles_, rest_, self_flag_, snapshot_, cells_, g);
 }
 
-// The fluid's neighbour grid, once per substep after the prediction (as Macklin & Mueller find
-// neighbours once per step), cells of h: a pair that moves into range during the substep is
-// found only from the next one, at the kernel's edge where W and its gradient vanish. The pair
-// loop dominates the cost (27 cells of ~8 particles each at h = 2 s), so cells are not enlarged.
+// The fluid's neighbour grid and lists, once per substep after the prediction (as Macklin &
+// Mueller find neighbours once per step): a pair that moves into range during the substep is
+// found only from the next one, at the kernel's edge where W and its gradient vanish. Cells of
+// h / 2 (at least: bbox_grid coarsens a sparse box), walked 5 x 5 rows of 5: ~125 candidates
+// at h = 2 s where 27 cells of h hold ~216.
 void XpbdSolver::pbf_neighbours(const ExecSpace& exec) {
-  pbf_grid_ = bbox_grid(exec, pbf_.h);
+  constexpr int reach = 2;  // cells of h / 2, 5^3 around a particle
+  pbf_grid_ = bbox_grid(exec, pbf_.h / reach);
   spatial::build_cell_list(exec, particles_.x, 0, particles_.size(), pbf_grid_, pbf_cells_);
   // The substep's neighbour list, read by its lambda, move and XSPH passes (grown when a list overflows).
   for (;;) {
-    const int most = xpbd::pbf_neighbours(exec, particles_.x, fluid_flag_, pbf_cells_, pbf_grid_, pbf_.h, pbf_nbr_, pbf_nbr_count_);
+    const int most =
+        xpbd::pbf_neighbours(exec, particles_.x, fluid_flag_, pbf_cells_, pbf_grid_, reach, pbf_.h, pbf_nbr_, pbf_nbr_count_);
     if (most <= static_cast<int>(pbf_nbr_.extent(1))) break;
     pbf_nbr_ = decltype(pbf_nbr_)(Kokkos::view_alloc(Kokkos::WithoutInitializing, "splatsim::xpbd::pbf_nbr"),
                                   static_cast<size_t>(particles_.size()), static_cast<size_t>(most + 16));
