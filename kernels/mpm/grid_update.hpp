@@ -26,6 +26,7 @@ KOKKOS_INLINE_FUNCTION void apply_wall(T v[3], const T n[3], int wall, T frictio
 template <class Exec, class T, class Device>
 void grid_update(const Exec& exec, const GridNodes<T, Device>& grid, const GridGeom<T>& g, T dt,
                  const Vec3<T> gravity) {
+  const T tol = T(1e-3) * g.dx;
   Kokkos::parallel_for(
       "splatsim::mpm::grid_update", Kokkos::RangePolicy<Exec>(exec, 0, g.nodes()), KOKKOS_LAMBDA(const int node) {
         const T m = grid(node, 0);
@@ -39,8 +40,11 @@ void grid_update(const Exec& exec, const GridNodes<T, Device>& grid, const GridG
         for (int a = 0; a < 3; ++a) {
           const T xa = g.origin[a] + T(idx[a]) * g.dx;
           T n[3] = {T(0), T(0), T(0)};
-          if (xa <= g.lo[a]) n[a] = T(1);
-          else if (xa >= g.hi[a]) n[a] = T(-1);
+          // A wall on a node plane constrains that node whatever the round-off of origin + i dx
+          // (0.1 m sat at 0.09999999999999999 and was missed, so the grid let the material flow a
+          // cell beyond the wall where the particle clamp held it).
+          if (xa <= g.lo[a] + tol) n[a] = T(1);
+          else if (xa >= g.hi[a] - tol) n[a] = T(-1);
           else continue;
           apply_wall(v, n, g.wall, g.friction);
         }

@@ -335,19 +335,21 @@ TEST(MpmFluid, DamBreakFrontFollowsMartinMoyce) {
   EXPECT_GT(e.kinetic, 0.05 * e0.potential);
 }
 
-// A resting column h = 0.2 m deep filling a slip-walled tank (dx = h/20, default K = 1e6 Pa).
-// Pressure measured from J through the equation of state: the mean p(J_p) over the particles of
-// the bottom cell layer (z < dx), plus rho g times their mean height (the hydrostatic increment
-// down to the floor), averaged over t = 0.3 ... 0.4 s, after the acoustic transient of the
-// release from J = 1 has decayed (kinetic energy below 2e-3 of the potential). rho h is the
-// column's mass per floor area, so the target holds however much the water compressed.
-// Measured: 5.4 % below rho g h. The issue asks for 2 %, which this J-based measure does not
-// reach: J, integrated from tr C, drifts from the particles' real volume (the column's top sinks
-// 4.5 % in 1.5 s while sum V0 J stays within 0.1 %, as particles pile into the wall planes where
-// the domain clamp holds them), so the bottom layer's J-pressure keeps falling, to -18 % at 1 s
-// and -24 % at 1.5 s (docs/accuracy.md). The bound asserted here, 8 %, is the state of the method, not the goal.
+// A column h = 0.2 m deep filling a slip-walled tank (dx = h/20, default K = 1e6 Pa, a 4-cell
+// slab), started at rest in hydrostatic equilibrium: each particle's J from the equation of state
+// for p = rho g (h - z). Pressure measured from J through the equation of state: the mean p(J_p)
+// over the particles of the bottom cell layer (z < dx), plus rho g times their mean height (the
+// hydrostatic increment down to the floor), sampled every 0.01 s over 0.4 ... 0.8 s, against
+// rho g h (rho h is the column's mass per floor area). Measured: mean +0.31 %, the worst sample
+// 1.7 %. The state does not drift: sum V0 J (2.6e-5) and the surface (the 99th percentile of the
+// particle heights, 0.06 mm) hold, and at most one particle in a thousand touches a side wall
+// (measured: 1). Before the grid update matched wall nodes with a tolerance, the walls at
+// x = 0.1 m and y = 0.04 m (their nodes at 0.09999999999999999 and 0.039999999999999994) were
+// missed, particles piled into those planes and the reading fell to -18 % at 1 s (docs/accuracy.md).
+// Released from J = 1 instead, the column rings in a slow volumetric mode (period 0.7 s at this
+// K, docs/accuracy.md): +27 % at 0.3 s, within 2.7 % from 0.9 s on.
 TEST(MpmFluid, HydrostaticPressureAtTheBottom) {
-  const double h = 0.2, dx = 0.01, rho = 1000;
+  const double h = 0.2, dx = 0.01, rho = 1000, ny = 0.04;
   const std::string text = R"(
 [simulation]
 duration = 1
@@ -374,33 +376,67 @@ viscosity = 1e-3
   const FluidRun r(text);
   const MpmSolver& s = r.mpm();
   const auto params = mpm::Fluid::params<double>(s.objects()[0].material_values.data());
-  const EnergyBudget e0 = r.world->energy();
-  auto bottom_pressure = [&] {
+  const size_t jb = static_cast<size_t>(s.particles().j_begin);
+  {  // the hydrostatic state: p(J) = rho g (h - z), J = (1 + gamma p / K)^(-1 / gamma)
+    const auto x = FluidRun::host(s.particles().x);
+    auto J = FluidRun::host(s.particles().J);
+    for (size_t q = 0; q < x.extent(0); ++q)
+      J(q - jb) = std::pow(1 + params.gamma * rho * kG * (h - x(q, 2)) / params.bulk, -1 / params.gamma);
+    Kokkos::deep_copy(s.particles().J, J);
+    ASSERT_NEAR(mpm::Fluid::pressure(params, double(J(0))), rho * kG * (h - x(0, 2)), 1e-6);
+  }
+  const auto vol0 = FluidRun::host(s.particles().vol0);
+  struct Reading {
+    double p, volume, top;
+    int on_side_walls;
+  };
+  auto read = [&] {
     const auto x = FluidRun::host(s.particles().x);
     const auto J = FluidRun::host(s.particles().J);
+    Reading out{0, 0, 0, 0};
     double p = 0, z = 0;
     int n = 0;
-    for (size_t q = 0; q < x.extent(0); ++q)
-      if (x(q, 2) < dx) {
-        p += mpm::Fluid::pressure(params, double(J(q - static_cast<size_t>(s.particles().j_begin))));
-        z += x(q, 2);
-        ++n;
-      }
-    return p / n + rho * kG * z / n;
+    std::vector<double> heights;
+    for (size_t q = 0; q < x.extent(0); ++q) {
+      const double Jq = J(q - jb);
+      out.volume += vol0(q) * Jq;
+      heights.push_back(x(q, 2));
+      out.on_side_walls += x(q, 0) <= 0 || x(q, 0) >= 0.1 || x(q, 1) <= 0 || x(q, 1) >= ny;
+      if (x(q, 2) < dx) p += mpm::Fluid::pressure(params, Jq), z += x(q, 2), ++n;
+    }
+    std::sort(heights.begin(), heights.end());
+    out.top = heights[heights.size() * 99 / 100];
+    out.p = p / n + rho * kG * z / n;
+    return out;
   };
-  double sum = 0, worst_rise = -1e300, kinetic = 0;
-  int samples = 0;
-  for (int k = 1; k <= 40; ++k) {
+  const Reading first = read();
+  const EnergyBudget e0 = r.world->energy();
+  const double expected = rho * kG * h;
+  double sum = 0, worst = 0, worst_rise = -1e300, kinetic = 0, drift_volume = 0, drift_top = 0;
+  int samples = 0, on_walls = 0;
+  for (int k = 1; k <= 80; ++k) {
     r.world->advance_to(0.01 * k);
     const EnergyBudget e = r.world->energy();
     worst_rise = std::max(worst_rise, e.total() - e0.total());
-    if (k > 30) sum += bottom_pressure(), ++samples, kinetic = std::max(kinetic, e.kinetic);
+    if (k < 40) continue;
+    const Reading now = read();
+    sum += now.p, ++samples, worst = std::max(worst, std::abs(now.p - expected));
+    kinetic = std::max(kinetic, e.kinetic);
+    drift_volume = std::max(drift_volume, std::abs(now.volume - first.volume) / first.volume);
+    drift_top = std::max(drift_top, std::abs(now.top - first.top));
+    on_walls = std::max(on_walls, now.on_side_walls);
   }
-  const double p = sum / samples, expected = rho * kG * h;
-  std::printf("bottom pressure %.2f Pa, rho g h = %.2f Pa (%+.2f %%), kinetic %.2e of the potential\n", p, expected,
-              100 * (p - expected) / expected, kinetic / e0.potential);
-  EXPECT_NEAR(p, expected, 0.08 * expected);
-  EXPECT_LT(kinetic, 2e-3 * e0.potential);  // settled: the release's ringing has died down
+  const double p = sum / samples;
+  std::printf("bottom pressure %.2f Pa, rho g h = %.2f Pa (%+.2f %%, worst sample %.2f %%), kinetic %.2e of the "
+              "potential; sum V0 J drift %.2e, surface drift %.2e m, %d particles on side walls\n",
+              p, expected, 100 * (p - expected) / expected, 100 * worst / expected, kinetic / e0.potential,
+              drift_volume, drift_top, on_walls);
+  EXPECT_NEAR(p, expected, 0.02 * expected);
+  EXPECT_LT(worst, 0.03 * expected);
+  EXPECT_LT(drift_volume, 1e-4);    // the compression it started with: 1e-3
+  EXPECT_LT(drift_top, 0.05 * dx);  // the surface holds to half a millimetre
+  EXPECT_LE(on_walls, s.particle_count() / 1000);  // nothing piles into the wall planes (was 6 to 15 %)
+  EXPECT_LT(kinetic, 1e-5 * e0.potential);
   EXPECT_LT(worst_rise, 1e-3 * e0.potential);
 }
 

@@ -205,3 +205,28 @@ TEST(Transfer, WallsStopInflowSlipKeepsTangentFrictionBrakesIt) {
   mpm::apply_wall(st, n, mpm::kWallSticky, 0.0);
   EXPECT_EQ(st[0] + st[1] + st[2], 0.0);
 }
+
+// A wall on a node plane constrains that plane's nodes although origin + i dx misses it by
+// round-off: with origin -0.02 m and dx = 0.01 m the node of the wall at 0.1 m sits at
+// 0.09999999999999999 (before the tolerance it was left free, and material flowed a cell beyond
+// the wall where the particle clamp held it: the MPM hydrostatic column's drift).
+TEST(Transfer, GridUpdateFindsWallNodesDespiteRoundOff) {
+  const auto g = geometry(10, 0.01);
+  ASSERT_LT(g.origin[0] + 12 * g.dx, g.hi[0]);  // the round-off this is about
+  G grid("grid", static_cast<size_t>(g.nodes()));
+  auto h = Kokkos::create_mirror_view(grid);
+  for (int i = 0; i < g.nodes(); ++i) {
+    const double sign = (i / (g.n[1] * g.n[2])) > g.n[0] / 2 ? 1.0 : -1.0;  // outward in x on each side
+    h(i, 0) = 2.0;
+    for (int a = 1; a < 4; ++a) h(i, a) = 2.0 * sign;
+  }
+  Kokkos::deep_copy(grid, h);
+  mpm::grid_update(TestExecSpace(), grid, g, 1e-4, vec3(0.0, 0.0, 0.0));
+  Kokkos::deep_copy(h, grid);
+  const int j = 5, k = 5;
+  for (int i : {12, 13, 14}) EXPECT_EQ(h(g.flat(i, j, k), 1), 0.0) << "node " << i << " beyond the high x wall";
+  EXPECT_EQ(h(g.flat(11, j, k), 1), 1.0);  // inside: free
+  EXPECT_EQ(h(g.flat(12, j, k), 2), 1.0);  // the tangential part slips
+  for (int i : {0, 1, 2}) EXPECT_EQ(h(g.flat(i, j, k), 1), 0.0) << "node " << i << " beyond the low x wall";
+  EXPECT_EQ(h(g.flat(3, j, k), 1), -1.0);
+}
