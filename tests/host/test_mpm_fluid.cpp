@@ -336,12 +336,12 @@ TEST(MpmFluid, DamBreakFrontFollowsMartinMoyce) {
 }
 
 // A column h = 0.2 m deep filling a slip-walled tank (dx = h/20, default K = 1e6 Pa, a 4-cell
-// slab), started at rest in hydrostatic equilibrium: each particle's J from the equation of state
-// for p = rho g (h - z). Pressure measured from J through the equation of state: the mean p(J_p)
-// over the particles of the bottom cell layer (z < dx), plus rho g times their mean height (the
-// hydrostatic increment down to the floor), sampled every 0.01 s over 0.4 ... 0.8 s, against
-// rho g h (rho h is the column's mass per floor area). Measured: mean +0.31 %, the worst sample
-// 1.7 %. The state does not drift: sum V0 J (2.6e-5) and the surface (the 99th percentile of the
+// slab), started at rest in hydrostatic equilibrium (hydrostatic_start = 1: each particle's J from
+// the equation of state for p = rho g d, d its depth below the surface). Pressure measured from J
+// through the equation of state: the mean p(J_p) over the particles of the bottom cell layer
+// (z < dx), plus rho g times their mean height (the hydrostatic increment down to the floor),
+// sampled every 0.01 s over 0.4 ... 0.8 s, against rho g h (rho h is the column's mass per floor
+// area). Measured: mean +0.31 %, the worst sample 1.7 %. The state does not drift: sum V0 J (2.6e-5) and the surface (the 99th percentile of the
 // particle heights, 0.06 mm) hold, and at most one particle in a thousand touches a side wall
 // (measured: 1). Before the grid update matched wall nodes with a tolerance, the walls at
 // x = 0.1 m and y = 0.04 m (their nodes at 0.09999999999999999 and 0.039999999999999994) were
@@ -372,18 +372,20 @@ sample_spacing = 0.5
 model = "fluid"
 density = 1000
 viscosity = 1e-3
+hydrostatic_start = 1
 )";
   const FluidRun r(text);
   const MpmSolver& s = r.mpm();
   const auto params = mpm::Fluid::params<double>(s.objects()[0].material_values.data());
   const size_t jb = static_cast<size_t>(s.particles().j_begin);
-  {  // the hydrostatic state: p(J) = rho g (h - z), J = (1 + gamma p / K)^(-1 / gamma)
+  {  // hydrostatic_start = 1: p(J) = rho g d, d the depth below the top particle
     const auto x = FluidRun::host(s.particles().x);
-    auto J = FluidRun::host(s.particles().J);
+    const auto J = FluidRun::host(s.particles().J);
+    double top = 0;
+    for (size_t q = 0; q < x.extent(0); ++q) top = std::max(top, double(x(q, 2)));
+    EXPECT_NEAR(top, h, 0.05 * dx);
     for (size_t q = 0; q < x.extent(0); ++q)
-      J(q - jb) = std::pow(1 + params.gamma * rho * kG * (h - x(q, 2)) / params.bulk, -1 / params.gamma);
-    Kokkos::deep_copy(s.particles().J, J);
-    ASSERT_NEAR(mpm::Fluid::pressure(params, double(J(0))), rho * kG * (h - x(0, 2)), 1e-6);
+      ASSERT_NEAR(mpm::Fluid::pressure(params, double(J(q - jb))), rho * kG * (top - x(q, 2)), 1e-6) << q;
   }
   const auto vol0 = FluidRun::host(s.particles().vol0);
   struct Reading {

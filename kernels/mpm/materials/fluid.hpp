@@ -21,8 +21,9 @@ struct Fluid {
       {"bulk_modulus", "Pa", 0, kUnbounded, true, false, false, 1e6},
       {"gamma", "-", 1, 15, false, false, false, 7},
       {"viscosity", "Pa s", 0, kUnbounded, false, false, false, 0},
+      {"hydrostatic_start", "-", 0, 1, false, false, false, 0},
   };
-  static constexpr int num_keys = 3;
+  static constexpr int num_keys = 4;
   static constexpr int state_slots = 0;
   static constexpr bool stores_F = false;
   static constexpr bool gaussians_deform = false;  // no F: exported as rest-shape spheres
@@ -48,6 +49,13 @@ struct Fluid {
 
   template <class T>
   KOKKOS_INLINE_FUNCTION static void init_state(const Params<T>&, T*) {}
+
+  // The start state (host): the J of pressure p, J = (1 + gamma p / K)^(-1 / gamma), and the
+  // fraction of the hydrostatic pressure rho |g| depth the particles start with.
+  static double start_J(const double* v, double pressure) {
+    return kmath::pow(1 + v[1] * pressure / v[0], -1 / v[1]);
+  }
+  static double hydrostatic_start(const double* v) { return v[3]; }
 
   // J^-gamma.
   template <class T>

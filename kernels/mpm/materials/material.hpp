@@ -24,6 +24,10 @@
 //                                               (its own viscous part included; `viscous` false)
 //                       project(p, J_trial, s)  after J_trial = J (1 + dt tr C) in G2P
 //                       energy_density(p, J, s)
+//                       start_J(v, pressure)    host: the J that holds `pressure` (the inverse
+//                                               equation of state), for the start state
+//                       hydrostatic_start(v)    host: the fraction of the hydrostatic pressure
+//                                               its particles start with (0: J = 1)
 //   gaussians_deform  [true] false: its exported Gaussians keep their isotropic rest shape (the
 //                     radius of the particle's rest volume) instead of following F Sigma F^T
 //                     (fluids, whose F is not kept, and granular media, whose F is not a shape).

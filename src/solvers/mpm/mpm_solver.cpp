@@ -1,5 +1,6 @@
 #include "solvers/mpm/mpm_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -25,6 +26,29 @@ auto with_material(const MpmSolver::ObjectRange& o, Fn&& f) {
   return mpm::with_material_at(MpmMaterials{}, o.material, [&](auto m) {
     using M = decltype(m);
     return f(m, M::template params<Real>(o.material_values.data()));
+  });
+}
+
+// An F-less material's particles start with the J of a fraction f of the hydrostatic pressure,
+// f rho |g| d (its hydrostatic_start), d the depth along gravity below the object's highest
+// particle (the Poisson-disk fill reaches the shape's surface), so a liquid resting in a tank
+// does not ring from J = 1. J of particle q is row q - j_begin.
+template <class HostX, class HostJ>
+void start_hydrostatic(const Vec3d& gravity, const MpmMaterialSpec& mat, int begin, int end, int j_begin,
+                       const HostX& x, const HostJ& J) {
+  const double g = std::sqrt(gravity[0] * gravity[0] + gravity[1] * gravity[1] + gravity[2] * gravity[2]);
+  mpm::with_material_at(MpmMaterials{}, mat.index, [&](auto m) {
+    using M = decltype(m);
+    if constexpr (!mpm::kStoresF<M>) {
+      const double f = M::hydrostatic_start(mat.values.data());
+      if (!(f > 0) || !(g > 0) || end <= begin) return 0;
+      auto height = [&](int q) { return -(gravity[0] * x(q, 0) + gravity[1] * x(q, 1) + gravity[2] * x(q, 2)) / g; };
+      double top = -1e300;
+      for (int q = begin; q < end; ++q) top = std::max(top, height(q));
+      for (int q = begin; q < end; ++q)
+        J(q - j_begin) = Real(M::start_J(mat.values.data(), f * mat.density * g * (top - height(q))));
+    }
+    return 0;
   });
 }
 
@@ -164,6 +188,8 @@ MpmSolver::MpmSolver(const Scene& scene, const Assets& assets, std::vector<MpmOb
       ++p;
     }
     range.end = p;
+    if (!range.stores_F)
+      start_hydrostatic(scene.sim.gravity, mat, range.begin, range.end, particles_.j_begin, hx, hJ);
     if (any_ghost)
       for (size_t q = 0; q < inits[k].particles.size(); ++q) ghost_.push_back(inits[k].ghost.empty() ? 0 : inits[k].ghost[q]);
     if (any_colour_source)
