@@ -1,7 +1,7 @@
 // The weakly compressible MPM fluid (kernels/mpm/materials/fluid.hpp): its equation of state and
 // stress, storage (J only, no F), the dam break against Martin & Moyce 1952 (VALIDATION.md 1a),
-// the hydrostatic pressure at the bottom of a resting column, the energy budget, re-sorting,
-// the exported Gaussians, and a 2-thread run against a 1-thread run.
+// the hydrostatic pressure at the bottom of a resting column and of a released one, the energy
+// budget, re-sorting, the exported Gaussians, and a 2-thread run against a 1-thread run.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -335,67 +335,54 @@ TEST(MpmFluid, DamBreakFrontFollowsMartinMoyce) {
   EXPECT_GT(e.kinetic, 0.05 * e0.potential);
 }
 
-// A column h = 0.2 m deep filling a slip-walled tank (dx = h/20, default K = 1e6 Pa, a 4-cell
-// slab), started at rest in hydrostatic equilibrium (hydrostatic_start = 1: each particle's J from
-// the equation of state for p = rho g d, d its depth below the surface). Pressure measured from J
-// through the equation of state: the mean p(J_p) over the particles of the bottom cell layer
-// (z < dx), plus rho g times their mean height (the hydrostatic increment down to the floor),
-// sampled every 0.01 s over 0.4 ... 0.8 s, against rho g h (rho h is the column's mass per floor
-// area). Measured: mean +0.31 %, the worst sample 1.7 %. The state does not drift: sum V0 J (2.6e-5) and the surface (the 99th percentile of the
-// particle heights, 0.06 mm) hold, and at most one particle in a thousand touches a side wall
-// (measured: 1). Before the grid update matched wall nodes with a tolerance, the walls at
-// x = 0.1 m and y = 0.04 m (their nodes at 0.09999999999999999 and 0.039999999999999994) were
-// missed, particles piled into those planes and the reading fell to -18 % at 1 s (docs/accuracy.md).
-// Released from J = 1 instead, the column rings in a slow volumetric mode (period 0.7 s at this
-// K, docs/accuracy.md): +27 % at 0.3 s, within 2.7 % from 0.9 s on.
-TEST(MpmFluid, HydrostaticPressureAtTheBottom) {
-  const double h = 0.2, dx = 0.01, rho = 1000, ny = 0.04;
-  const std::string text = R"(
-[simulation]
-duration = 1
-fps = 20
-max_dt = 1e-3
-gravity = [0, 0, -9.81]
-[domain]
-min = [0, 0, 0]
-max = [0.1, 0.04, 0.25]
-boundary = "slip"
-[mpm]
-cell_size = 0.01
-[[object]]
-name = "water"
-shape = "box"
-center = [0.05, 0.02, 0.1]
-size = [0.1, 0.04, 0.2]
-sample_spacing = 0.5
-[object.material]
-model = "fluid"
-density = 1000
-viscosity = 1e-3
-hydrostatic_start = 1
-)";
+namespace {
+
+// A column h = 0.2 m deep filling a slip-walled tank 0.1 m long and 4 cells thick (default
+// K = 1e6 Pa), cells of dx, and what it reads over [t0, t1]: the bottom pressure from J through
+// the equation of state (the mean p(J_p) over the particles of the bottom cell layer z < dx, plus
+// rho g times their mean height: the hydrostatic increment down to the floor) sampled every
+// 0.01 s, its mean and worst deviation from rho g h (rho h is the column's mass per floor area,
+// so the target holds however much the water compressed), the largest change of sum V0 J and of
+// the surface (the 99th percentile of the particle heights) from their values at t0, the most
+// particles on a side wall, the largest kinetic energy and energy rise over the initial total.
+struct ColumnReading {
+  double mean_rel, worst_rel, volume_drift, surface_drift, kinetic_rel, rise_rel;
+  int on_side_walls, particles;
+};
+constexpr double kColumnH = 0.2, kWater = 1000;
+
+ColumnReading hydrostatic_column(double dx, bool hydrostatic_start, double t0, double t1) {
+  const double ny = 4 * dx;
+  const std::string text = "[simulation]\nduration = " + num(t1) +
+                           "\nfps = 20\nmax_dt = 1e-3\ngravity = [0, 0, " + num(-kG) +
+                           "]\n[domain]\nmin = [0, 0, 0]\nmax = [0.1, " + num(ny) + ", 0.25]\nboundary = \"slip\"\n"
+                           "[mpm]\ncell_size = " + num(dx) + "\n[[object]]\nname = \"water\"\nshape = \"box\"\n"
+                           "center = [0.05, " + num(ny / 2) + ", " + num(kColumnH / 2) + "]\nsize = [0.1, " + num(ny) +
+                           ", " + num(kColumnH) + "]\nsample_spacing = 0.5\n[object.material]\nmodel = \"fluid\"\n"
+                           "density = 1000\nviscosity = 1e-3\nhydrostatic_start = " + (hydrostatic_start ? "1" : "0") +
+                           "\n";
   const FluidRun r(text);
   const MpmSolver& s = r.mpm();
   const auto params = mpm::Fluid::params<double>(s.objects()[0].material_values.data());
   const size_t jb = static_cast<size_t>(s.particles().j_begin);
-  {  // hydrostatic_start = 1: p(J) = rho g d, d the depth below the top particle
+  if (hydrostatic_start) {  // p(J) = rho g d, d the depth below the top particle
     const auto x = FluidRun::host(s.particles().x);
     const auto J = FluidRun::host(s.particles().J);
     double top = 0;
     for (size_t q = 0; q < x.extent(0); ++q) top = std::max(top, double(x(q, 2)));
-    EXPECT_NEAR(top, h, 0.05 * dx);
+    EXPECT_NEAR(top, kColumnH, 0.05 * dx);
     for (size_t q = 0; q < x.extent(0); ++q)
-      ASSERT_NEAR(mpm::Fluid::pressure(params, double(J(q - jb))), rho * kG * (top - x(q, 2)), 1e-6) << q;
+      EXPECT_NEAR(mpm::Fluid::pressure(params, double(J(q - jb))), kWater * kG * (top - x(q, 2)), 1e-6) << q;
   }
   const auto vol0 = FluidRun::host(s.particles().vol0);
-  struct Reading {
+  struct Sample {
     double p, volume, top;
     int on_side_walls;
   };
   auto read = [&] {
     const auto x = FluidRun::host(s.particles().x);
     const auto J = FluidRun::host(s.particles().J);
-    Reading out{0, 0, 0, 0};
+    Sample out{0, 0, 0, 0};
     double p = 0, z = 0;
     int n = 0;
     std::vector<double> heights;
@@ -408,38 +395,75 @@ hydrostatic_start = 1
     }
     std::sort(heights.begin(), heights.end());
     out.top = heights[heights.size() * 99 / 100];
-    out.p = p / n + rho * kG * z / n;
+    out.p = p / n + kWater * kG * z / n;
     return out;
   };
-  const Reading first = read();
   const EnergyBudget e0 = r.world->energy();
-  const double expected = rho * kG * h;
-  double sum = 0, worst = 0, worst_rise = -1e300, kinetic = 0, drift_volume = 0, drift_top = 0;
-  int samples = 0, on_walls = 0;
-  for (int k = 1; k <= 80; ++k) {
+  const double expected = kWater * kG * kColumnH;
+  ColumnReading out{0, 0, 0, 0, 0, -1e300, 0, static_cast<int>(s.particle_count())};
+  Sample first{};
+  int samples = 0;
+  const int k0 = static_cast<int>(std::lround(100 * t0)), k1 = static_cast<int>(std::lround(100 * t1));
+  for (int k = 1; k <= k1; ++k) {
     r.world->advance_to(0.01 * k);
     const EnergyBudget e = r.world->energy();
-    worst_rise = std::max(worst_rise, e.total() - e0.total());
-    if (k < 40) continue;
-    const Reading now = read();
-    sum += now.p, ++samples, worst = std::max(worst, std::abs(now.p - expected));
-    kinetic = std::max(kinetic, e.kinetic);
-    drift_volume = std::max(drift_volume, std::abs(now.volume - first.volume) / first.volume);
-    drift_top = std::max(drift_top, std::abs(now.top - first.top));
-    on_walls = std::max(on_walls, now.on_side_walls);
+    out.rise_rel = std::max(out.rise_rel, (e.total() - e0.total()) / e0.potential);
+    if (k < k0) continue;
+    const Sample now = read();
+    if (k == k0) first = now;
+    out.mean_rel += (now.p - expected) / expected, ++samples;
+    out.worst_rel = std::max(out.worst_rel, std::abs(now.p - expected) / expected);
+    out.kinetic_rel = std::max(out.kinetic_rel, e.kinetic / e0.potential);
+    out.volume_drift = std::max(out.volume_drift, std::abs(now.volume - first.volume) / first.volume);
+    out.surface_drift = std::max(out.surface_drift, std::abs(now.top - first.top));
+    out.on_side_walls = std::max(out.on_side_walls, now.on_side_walls);
   }
-  const double p = sum / samples;
-  std::printf("bottom pressure %.2f Pa, rho g h = %.2f Pa (%+.2f %%, worst sample %.2f %%), kinetic %.2e of the "
-              "potential; sum V0 J drift %.2e, surface drift %.2e m, %d particles on side walls\n",
-              p, expected, 100 * (p - expected) / expected, 100 * worst / expected, kinetic / e0.potential,
-              drift_volume, drift_top, on_walls);
-  EXPECT_NEAR(p, expected, 0.02 * expected);
-  EXPECT_LT(worst, 0.03 * expected);
-  EXPECT_LT(drift_volume, 1e-4);    // the compression it started with: 1e-3
-  EXPECT_LT(drift_top, 0.05 * dx);  // the surface holds to half a millimetre
-  EXPECT_LE(on_walls, s.particle_count() / 1000);  // nothing piles into the wall planes (was 6 to 15 %)
-  EXPECT_LT(kinetic, 1e-5 * e0.potential);
-  EXPECT_LT(worst_rise, 1e-3 * e0.potential);
+  out.mean_rel /= samples;
+  std::printf("dx %.3f, %s: bottom pressure %+.2f %% of rho g h over %.2f-%.2f s (worst sample %.2f %%), kinetic "
+              "%.2e of the potential; sum V0 J drift %.2e, surface drift %.2e m, %d of %d particles on side walls\n",
+              dx, hydrostatic_start ? "hydrostatic start" : "from J = 1", 100 * out.mean_rel, t0, t1,
+              100 * out.worst_rel, out.kinetic_rel, out.volume_drift, out.surface_drift, out.on_side_walls,
+              out.particles);
+  return out;
+}
+
+}  // namespace
+
+// The column at dx = h/20, started at rest in hydrostatic equilibrium (hydrostatic_start = 1:
+// each particle's J from the equation of state for p = rho g d, d its depth below the surface),
+// read over 0.4 ... 0.8 s. Measured: mean +0.31 %, the worst sample 1.7 %. The state does not
+// drift: sum V0 J (2e-5 of the volume; the compression it holds is 1e-3) and the surface
+// (0.02 mm) hold, and 1 particle of 4825 touches a side wall. Before the grid update matched wall nodes
+// with a tolerance, the walls at x = 0.1 m and y = 0.04 m (their nodes at 0.09999999999999999 and
+// 0.039999999999999994) were missed, 6 to 15 % of the particles piled into those planes and the
+// reading fell to -18 % at 1 s (docs/accuracy.md).
+TEST(MpmFluid, HydrostaticPressureAtTheBottom) {
+  const double dx = 0.01;
+  const ColumnReading c = hydrostatic_column(dx, true, 0.4, 0.8);
+  EXPECT_NEAR(c.mean_rel, 0, 0.02);
+  EXPECT_LT(c.worst_rel, 0.03);
+  EXPECT_LT(c.volume_drift, 1e-4);
+  EXPECT_LT(c.surface_drift, 0.05 * dx);  // half a millimetre
+  EXPECT_LE(c.on_side_walls, c.particles / 1000);
+  EXPECT_LT(c.kinetic_rel, 1e-5);
+  EXPECT_LT(c.rise_rel, 1e-3);
+}
+
+// Released from J = 1 (hydrostatic_start = 0, the default) the column rings in a slow volumetric
+// mode (period 0.7 s at dx = h/20, 0.55 s at h/10, docs/accuracy.md; +27 % at 0.3 s at h/20), but
+// settles onto the same state without drifting. At h/10 (cheap), over 1.0 ... 1.5 s, measured:
+// mean -0.68 %, the worst sample 2.5 %; sum V0 J (4.5e-5) and the surface (0.1 mm) hold, 2 of
+// 1256 particles on a side wall.
+TEST(MpmFluid, ReleasedColumnSettlesWithoutDrift) {
+  const double dx = 0.02;
+  const ColumnReading c = hydrostatic_column(dx, false, 1.0, 1.5);
+  EXPECT_NEAR(c.mean_rel, 0, 0.02);
+  EXPECT_LT(c.worst_rel, 0.04);
+  EXPECT_LT(c.volume_drift, 1e-4);
+  EXPECT_LT(c.surface_drift, 0.05 * dx);
+  EXPECT_LE(c.on_side_walls, c.particles / 200);
+  EXPECT_LT(c.kinetic_rel, 1e-4);
+  EXPECT_LT(c.rise_rel, 1e-3);
 }
 
 using test::read_dataset;
