@@ -174,7 +174,7 @@ BarResult strike_bar(double yield_stress) {
   out.max_alpha = *std::max_element(alpha.begin(), alpha.end());
   std::printf("yield %g: max von Mises stress %.4g Pa, peak %.5g m, set %.5g m, max alpha %.4g, energy rise %.3g J of %.4g J, ke end %.3g J, %d zeroings, %lld steps\n",
               yield_stress, out.max_stress, out.peak, out.set, out.max_alpha, out.energy_rise, out.e0, out.ke_end, zeroings,
-              r.world->steps());
+              static_cast<long long>(r.world->steps()));
   return out;
 }
 
@@ -320,7 +320,7 @@ BallResult throw_ball(const char* material, double until) {
   for (size_t i = 0; i < std::min<size_t>(4, out.fragments.size()); ++i) std::printf(" %.3f", out.fragments[i]);
   std::printf("; link 1.5 dx: %zu, largest %.3f; min Jp %.3f, compacted %.3f; x in [%.3f, %.3f]; energy rise %.3g J of %.4g J, %lld steps\n",
               out.fragments_15.size(), out.fragments_15[0], out.min_jp, out.compacted, out.x_min, out.x_max,
-              out.energy_rise, out.e0, r.world->steps());
+              out.energy_rise, out.e0, static_cast<long long>(r.world->steps()));
   return out;
 }
 
