@@ -111,7 +111,7 @@ TEST(XpbdFluid, TallColumnIsStableWithTheDefaultSubsteps) {
   // potential energy released; 5 x 4 loses 3 %), fastest 1.12 m/s.
   EXPECT_LT(highest, top0 + 1e-3);
   EXPECT_LT(worst_gain, 1e-3);
-  EXPECT_LT(fastest, 1.5);  // free fall from the top to the floor would be sqrt(2 g H) = 4.4 m/s
+  EXPECT_LT(fastest, 1.5);  // the front accelerates towards Ritter's 2 sqrt(g H) = 6.3 m/s, reached much later
 }
 
 TEST(XpbdFluid, SceneBoxBecomesAFluidBlockWithGaussians) {
