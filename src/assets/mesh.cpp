@@ -330,9 +330,32 @@ LoadedMesh load_mesh(const std::string& path, const MeshTransform& xf) {
                                                      aiComponent_TEXTURES | aiComponent_LIGHTS |
                                                      aiComponent_CAMERAS | aiComponent_MATERIALS);
   imp.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  const aiScene* sc = imp.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                             aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
-                                             aiProcess_ValidateDataStructure);
+  const aiScene* sc = imp.ReadFile(path, aiProcess_ValidateDataStructure);
+  if (!sc) throw InputError(path + ": cannot read mesh: " + imp.GetErrorString());
+  // assimp's readers can leave a mesh's primitive types claiming polygons that no face has (a
+  // malformed PLY face with no corners); its Triangulate step then aborts the whole process (an
+  // ai_assert; mesh_loader_fuzz found it). So they are recomputed from the faces before
+  // post-processing. A face without corners (which PreTransformVertices would count as a polygon)
+  // becomes a point at vertex 0, dropped below with the other non-triangles and counted.
+  for (unsigned mi = 0; mi < sc->mNumMeshes; ++mi) {
+    aiMesh* am = sc->mMeshes[mi];  // the importer's own scene, which its post-processing edits too
+    unsigned types = 0;
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      aiFace& face = am->mFaces[f];
+      if (face.mNumIndices == 0) {
+        if (am->mNumVertices == 0) throw InputError(path + ": cannot read mesh: faces without vertices");
+        delete[] face.mIndices;
+        face.mIndices = new unsigned[1]{0};
+        face.mNumIndices = 1;
+      }
+      const unsigned n = face.mNumIndices;
+      types |= n == 1 ? aiPrimitiveType_POINT : n == 2 ? aiPrimitiveType_LINE : n == 3 ? aiPrimitiveType_TRIANGLE
+                                                                                  : aiPrimitiveType_POLYGON;
+    }
+    am->mPrimitiveTypes = types;
+  }
+  sc = imp.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_RemoveComponent |
+                               aiProcess_PreTransformVertices);
   if (!sc) throw InputError(path + ": cannot read mesh: " + imp.GetErrorString());
 
   LoadedMesh out;

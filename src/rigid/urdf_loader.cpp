@@ -79,6 +79,15 @@ class Builder {
       throw InputError(path_ + ": invalid URDF: " + e.what());
     }
     if (!u) throw InputError(path_ + ": invalid URDF (urdfdom rejected it; see its message above)");
+    // A link that urdfdom made its own child holds a shared_ptr to itself: break every such cycle
+    // when the model goes (LeakSanitizer found the leak on the self-joint below).
+    struct ReleaseTree {
+      const urdf::ModelInterfaceSharedPtr& model;
+      ~ReleaseTree() {
+        for (auto& [name, link] : model->links_)
+          if (link) link->child_links.clear();
+      }
+    } release_tree{u};
     urdf::LinkConstSharedPtr root = u->getRoot();
     if (!root) throw InputError(path_ + ": URDF has no root link");
     // The kinematic tree is walked recursively: a joint from a link to itself would recurse

@@ -255,6 +255,19 @@ TEST(Mesh, NanVertexIsAnInputError) {
   EXPECT_NE(input_error_of([&] { load_mesh(ok, big); }).find("not finite"), std::string::npos);
 }
 
+// A PLY face without corners made assimp's post-processing abort the process (an ai_assert in
+// its Triangulate step; found by fuzz/mesh_loader_fuzz): it is dropped and counted instead.
+TEST(Mesh, PlyFaceWithoutCornersIsDroppedNotAborted) {
+  const std::string p = tmpdir() + "/empty_face.ply";
+  write_text(p,
+             "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+             "element face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+             "3 0 2 1\n3 0 1 3\n3 0 3 2\n0\n");
+  const LoadedMesh m = load_mesh(p);
+  EXPECT_EQ(m.mesh.faces.size(), 3u);
+  EXPECT_EQ(m.report.non_triangles_ignored, 1u);
+}
+
 TEST(Mesh, UnreadableAndMissingFilesAreInputErrors) {
   const std::string p = tmpdir() + "/garbage.stl";
   static const char garbage[] = "\x01\x02garbage that is no mesh\xff\xfe";
