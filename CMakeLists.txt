@@ -19,6 +19,24 @@ option(SPLATSIM_BUILD_BENCH "Build the benchmark programs" ON)
 # particle loops gain from it (docs/performance.md). Turn off for binaries that must run on
 # other CPUs; CUDA and HIP builds ignore it.
 option(SPLATSIM_NATIVE_ARCH "Compile host code with -march=native" OFF)
+# The sanitize preset (scripts/sanitize.sh): everything built with AddressSanitizer and
+# UndefinedBehaviorSanitizer (a report aborts), and with SPLATSIM_BUILD_FUZZ (clang only) the
+# libFuzzer targets of fuzz/, for which every object also carries libFuzzer's coverage hooks.
+option(SPLATSIM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(SPLATSIM_BUILD_FUZZ "Build the libFuzzer targets of fuzz/ (clang, needs SPLATSIM_SANITIZE)" OFF)
+if(SPLATSIM_SANITIZE)
+  set(_san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  if(SPLATSIM_BUILD_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      message(FATAL_ERROR "SPLATSIM_BUILD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
+    endif()
+    list(APPEND _san -fsanitize=fuzzer-no-link)
+  endif()
+  add_compile_options(${_san})
+  add_link_options(-fsanitize=address,undefined)
+elseif(SPLATSIM_BUILD_FUZZ)
+  message(FATAL_ERROR "SPLATSIM_BUILD_FUZZ needs SPLATSIM_SANITIZE=ON (use the sanitize preset)")
+endif()
 
 # Solvers and couplers in this build, each ON by default. A solver is the folder
 # src/solvers/<name>/; a coupler the folder src/couplers/<name>/, built only when it and every
@@ -150,4 +168,7 @@ if(SPLATSIM_BUILD_TESTS)
 endif()
 if(SPLATSIM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SPLATSIM_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -1,20 +1,12 @@
-# libFuzzer target for the 3DGS .ply reader: a project of its own (clang, sanitizers, no
-# Kokkos), configured, built and run by scripts/fuzz.sh; the engine's build does not include it.
-cmake_minimum_required(VERSION 3.21)
-project(splatsim_fuzz LANGUAGES CXX)
-
-if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  message(FATAL_ERROR "the fuzz target needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-14")
-endif()
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)
-
-set(_root ${CMAKE_CURRENT_SOURCE_DIR}/..)
-# Only what the reader needs.
-add_executable(ply_reader_fuzz ply_reader_fuzz.cpp
-  ${_root}/src/io/ply_gaussians.cpp ${_root}/src/io/gaussian_cloud.cpp)
-target_include_directories(ply_reader_fuzz PRIVATE ${_root}/src)
-set(_san -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
-target_compile_options(ply_reader_fuzz PRIVATE ${_san} -O1 -g -fno-omit-frame-pointer)
-target_link_options(ply_reader_fuzz PRIVATE ${_san})
+# libFuzzer targets (added by the top CMakeLists.txt when SPLATSIM_BUILD_FUZZ is on: the sanitize
+# preset, clang, the whole engine built with -fsanitize=address,undefined,fuzzer-no-link). Each
+# links the engine library and -fsanitize=fuzzer (libFuzzer's main); scripts/fuzz.sh seeds and
+# runs them for a bounded time.
+set(SPLATSIM_FUZZ_TARGETS ply_reader_fuzz scene_parser_fuzz urdf_loader_fuzz mjcf_loader_fuzz mesh_loader_fuzz)
+foreach(_t ${SPLATSIM_FUZZ_TARGETS})
+  add_executable(${_t} ${_t}.cpp)
+  target_link_libraries(${_t} PRIVATE splatsim_core)
+  target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_options(${_t} PRIVATE -fsanitize=fuzzer)
+endforeach()
+add_custom_target(fuzz_targets DEPENDS ${SPLATSIM_FUZZ_TARGETS})

@@ -5,7 +5,8 @@
 // reader's only API. splatsim::InputError is the documented answer to a malformed file and
 // is accepted. Everything else is a finding: a crash, an ASan/UBSan report, a leak, another
 // exception (std::terminate aborts), a hang (libFuzzer -timeout) or a cloud that breaks its
-// own invariants (checked below: __builtin_trap). Built and run by scripts/fuzz.sh.
+// own invariants (checked below: __builtin_trap). Built by fuzz/CMakeLists.txt (the sanitize
+// preset), run by scripts/fuzz.sh.
 #include <sys/mman.h>
 #include <unistd.h>
 

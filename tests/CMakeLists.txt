@@ -56,7 +56,21 @@ foreach(_src ${SPLATSIM_HOST_TESTS})
   target_link_libraries(${_name} PRIVATE splatsim_test_main)
   add_dependencies(${_name} splatsim)
   add_test(NAME ${_name} COMMAND ${_name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(${_name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false")
+  set_tests_properties(${_name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" LABELS host)
+  list(APPEND _host_tests ${_name})
+endforeach()
+# What scripts/sanitize.sh builds and runs: the host tests only (label "host"). Under ASan + UBSan
+# (-O1) they run about ten times slower; the long physics validations (each over ~6 s in the
+# Release build) are labelled "long" as well, which the sanitizer job of scripts/test.sh leaves out
+# and `scripts/sanitize.sh --all` runs.
+add_custom_target(host_tests DEPENDS ${_host_tests})
+foreach(_t test_mesh_objects test_coupling_grid_exchange test_coupling_rigid_sph test_background_collider
+           test_mpm_mixed_materials test_checkpoint_resume test_mpm_metal_snow test_coupling_rigid_mpm
+           test_mpm_column_collapse test_mpm_fluid test_shipped_scenes test_web_view test_splat_objects
+           test_sph_hydrostatic test_sdf_bake test_fill test_xpbd_soft_body test_coupling_rigid_xpbd)
+  if(TEST ${_t})
+    set_tests_properties(${_t} PROPERTIES LABELS "host;long")
+  endif()
 endforeach()
 
 # Interop with an independent reader (tests/host/test_splat_transform_interop.cpp): the
@@ -72,12 +86,6 @@ if(TEST test_splat_transform_interop)
   set_tests_properties(test_splat_transform_interop PROPERTIES TIMEOUT 600 ENVIRONMENT
     "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;SPLATSIM_SPLAT_TRANSFORM=${SPLATSIM_SPLAT_TRANSFORM}")
 endif()
-
-# libFuzzer + ASan/UBSan on the .ply reader for SPLATSIM_FUZZ_SECONDS (default 60) seconds:
-# scripts/fuzz.sh builds fuzz/ with clang on its own (reader sources only, no Kokkos), seeds it
-# with ../shared/data/gs and fails on any finding (77 = skipped: no clang, outside CI only).
-add_test(NAME fuzz_ply_reader COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
-set_tests_properties(fuzz_ply_reader PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # MuJoCo 2.2.2 (Debian libmujoco-dev) is the reference for the rigid-body tests; linked to those only.
 foreach(_t test_rigid_mujoco test_rigid_urdf test_rigid_integrators test_rigid_shapes test_rigid_limits)

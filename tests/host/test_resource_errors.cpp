@@ -130,9 +130,24 @@ TEST_F(ResourceErrors, FrameWriteFailuresAreExit4AndKeepEarlierFrames) {
 // A 300^3 grid (with the scatter copies of 2 threads, ~2.7 GB) in a process limited to 1.5 GB of
 // address space: Kokkos' allocation fails inside the MPM solver; the plan's own check refuses it
 // instead on a machine with less free memory than that. Both are exit 4, before any output.
+// Under AddressSanitizer (scripts/sanitize.sh), whose shadow memory needs terabytes of address
+// space, the limit is ASan's largest allocation instead (200 MB: the grid's 216 MB mass array
+// is refused) of ulimit -v.
+#if defined(__SANITIZE_ADDRESS__)
+#define SPLATSIM_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SPLATSIM_ASAN 1
+#endif
+#endif
 TEST_F(ResourceErrors, AllocationFailureIsExit4) {
   write("scene.toml", jelly(2, 300, false, false, 0.02));
-  const Cli r = run("run scene.toml --quiet --out out", "ulimit -v 1500000;");
+#ifdef SPLATSIM_ASAN
+  const char* limit = "export ASAN_OPTIONS=\"$ASAN_OPTIONS:allocator_may_return_null=1:max_allocation_size_mb=200\";";
+#else
+  const char* limit = "ulimit -v 1500000;";
+#endif
+  const Cli r = run("run scene.toml --quiet --out out", limit);
   EXPECT_EQ(r.exit_code, 4) << r.err;
   const bool kokkos = r.err.find("out of memory: Kokkos failed to allocate") != std::string::npos;
   const bool planned = r.err.find("of device memory") != std::string::npos;
