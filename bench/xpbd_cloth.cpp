@@ -1,5 +1,6 @@
 // XPBD cloth throughput (issue 12): a 1 m x 1 m cloth of 200 x 200 particles (distance
-// constraints on the triangle edges + dihedral bending across every interior edge) dropped onto a
+// constraints on the triangle edges + dihedral (or, --bending-model isometric, Bergou et al.'s
+// isometric) bending across every interior edge) dropped onto a
 // sphere collider (r = 0.25 m) and draping over it, 5 XPBD substeps of 1 iteration per step
 // (step dt = 1/600 s by default: h = 1/3000 s; with dt = 1/120 s the hanging parts stretch by tens
 // of percent and Jacobi diverges). Time per step (predict, constraints, walls, collider, velocity,
@@ -9,7 +10,8 @@
 // (Pinned at two corners with dt = 1/60 s, 5 x 1 sweeps cannot carry the corner loads of 40k
 // particles: the corner links stretch without bound and the strain guard stops the run.)
 // Usage: bench_xpbd_cloth [--n 200] [--steps 100] [--substeps 5] [--dt 0.0016667] [--bending 1e-2 (compliance, 1/(N m))]
-//        [--csv FILE (append one row per method)]
+//        [--bending-model dihedral|isometric] [--colouring-only] [--csv FILE (append one row per method)]
+// (--bending isometric / dihedral is taken as --bending-model.)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,13 +34,14 @@ struct Result {
   int constraints = 0, distance_colours = 0, bending_colours = 0;
 };
 
-Result run(int n, int steps, int substeps, double dt, bool jacobi, double bending) {
+Result run(int n, int steps, int substeps, double dt, bool jacobi, double bending, bool isometric) {
   XpbdModel m;
   const int res[3] = {n, n, 1};
   ClothParams p;
   p.density = 0.2;
   p.stretch_compliance = 0;
   p.bending_compliance = bending;
+  p.isometric_bending = isometric;
   p.thickness = 0.005;
   add_cloth(m, "cloth", make_grid_mesh({0, 0, 0.3}, {1, 1, 0}, res, {0, 0, 0}), p, {1, 1, 1}, 0.9);
   Result r;
@@ -57,7 +60,7 @@ Result run(int n, int steps, int substeps, double dt, bool jacobi, double bendin
   ball.friction = 0.3;
   XpbdSolver solver(st, {0, 0, -9.81}, d, std::move(m), {ball});
   r.distance_colours = solver.colours("distance");
-  r.bending_colours = solver.colours("bending");
+  r.bending_colours = solver.colours(isometric ? "isometric_bending" : "bending");
   StepContext ctx;
   ctx.dt = dt;
   std::vector<double> t;
@@ -105,21 +108,30 @@ int main(int argc, char** argv) {
   double bending = 1e-2;  // 1/(N m)
   double dt = 1.0 / 600;  // s
   std::string csv_path;
+  bool isometric = false, colouring_only = false;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--n")) n = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--steps")) steps = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--substeps")) substeps = std::atoi(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--bending")) bending = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--bending") || !std::strcmp(argv[i], "--bending-model")) {
+      if (!std::strcmp(argv[i + 1], "isometric") || !std::strcmp(argv[i + 1], "dihedral"))
+        isometric = !std::strcmp(argv[i + 1], "isometric");
+      else
+        bending = std::atof(argv[i + 1]);
+    }
     if (!std::strcmp(argv[i], "--dt")) dt = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--csv")) csv_path = argv[i + 1];
   }
-  std::printf("# XPBD cloth %d x %d particles onto a sphere, %d substeps x 1 iteration per step of %.5f s, %d steps, %s with %d threads\n",
-              n, n, substeps, dt, steps, exec_space_name(), ExecSpace().concurrency());
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--colouring-only")) colouring_only = true;
+  std::printf("# XPBD cloth %d x %d particles onto a sphere, %s bending (compliance %g 1/(N m)), %d substeps x 1 iteration per step of %.5f s, %d steps, %s with %d threads\n",
+              n, n, isometric ? "isometric" : "dihedral", bending, substeps, dt, steps, exec_space_name(), ExecSpace().concurrency());
   std::printf("parallel,constraints,distance_colours,bending_colours,mean_ms_per_step,median_ms_per_step,min_ms_per_step,mean_strain,max_strain\n");
   bench::CsvRows csv(csv_path, "parallel,threads,particles,constraints,distance_colours,bending_colours,mean_ms_per_step,"
                                "median_ms_per_step,min_ms_per_step,mean_strain,max_strain,target_ms");
   for (bool jacobi : {false, true}) {
-    const Result r = run(n, steps, substeps, dt, jacobi, bending);
+    if (jacobi && colouring_only) break;
+    const Result r = run(n, steps, substeps, dt, jacobi, bending, isometric);
     if (!r.failure.empty()) {
       std::printf("%s,%d,%d,%d,diverged: %s\n", jacobi ? "jacobi" : "colouring", r.constraints, r.distance_colours,
                   r.bending_colours, r.failure.c_str());

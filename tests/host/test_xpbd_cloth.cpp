@@ -1,5 +1,6 @@
 // XPBD cloth (issue 12): a chain (a cloth's edge) pinned at two points settles onto the catenary;
-// a grid cloth through the CLI gives the same state with 1 and 2 threads (graph colouring), keeps
+// a grid cloth through the CLI gives the same state with 1 and 2 threads (graph colouring; also with
+// isometric bending, within a strain bound), keeps
 // its thickness from a sphere collider, writes its triangles and one surfel per triangle; a mesh
 // file becomes cloth; the guards name the object, particle or constraint and the time.
 #include <gtest/gtest.h>
@@ -100,7 +101,7 @@ TEST(XpbdCloth, ChainPinnedAtTwoPointsSettlesOnTheCatenary) {
   EXPECT_LT(speed, 1e-3);  // at rest
 }
 
-std::string cloth_scene(int res, double seconds) {
+std::string cloth_scene(int res, double seconds, const std::string& bending = "dihedral") {
   return R"([simulation]
 duration = )" + std::to_string(seconds) + R"(
 fps = 10
@@ -125,6 +126,7 @@ resolution = [)" + std::to_string(res) + ", " + std::to_string(res) + R"(, 1]
 density = 0.2
 stretch_compliance = 1e-6
 bending_compliance = 0.5
+bending = ")" + bending + R"("
 thickness = 0.01
 self_collision = true
 color = [0.9, 0.2, 0.2]
@@ -184,6 +186,78 @@ TEST(XpbdCloth, TwoThreadsEqualOneThreadAndTheClothStaysOffTheCollider) {
   for (size_t k = 0; k < g.count; ++k) flat += g.scale[k * 3 + 2] < std::min(g.scale[k * 3], g.scale[k * 3 + 1]) - std::log(10.0);
   EXPECT_EQ(flat, g.count);
   fs::remove_all(dir);
+}
+
+// Isometric bending (bending = "isometric"): the pinned sheet drapes over the ball with the same
+// bits on 1 and 2 threads, its edges strained by at most a stated bound (rest lengths: the grid's).
+TEST(XpbdCloth, IsometricBendingDrapesWithinTheStrainBoundAndTheSameBitsOnTwoThreads) {
+  const fs::path dir = fs::temp_directory_path() / ("splatsim_xpbd_isometric_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const int res = 21;
+  { std::ofstream(dir / "cloth.toml") << cloth_scene(res, 0.5, "isometric"); }
+  std::vector<double> x[2], v[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const fs::path out = dir / ("out" + std::to_string(threads));
+    const std::string cmd = "OMP_NUM_THREADS=" + std::to_string(threads) + " OMP_PROC_BIND=false \"" + SPLATSIM_EXE +
+                            "\" run \"" + (dir / "cloth.toml").string() + "\" --out \"" + out.string() + "\" --quiet > \"" +
+                            (dir / "log.txt").string() + "\" 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    x[threads - 1] = test::read_dataset(out / "state/frame_00005.h5", "/objects/sheet/x");
+    v[threads - 1] = test::read_dataset(out / "state/frame_00005.h5", "/objects/sheet/v");
+  }
+  ASSERT_EQ(x[0].size(), size_t(3 * res * res));
+  ASSERT_EQ(x[0].size(), x[1].size());
+  size_t differ = 0;
+  for (size_t i = 0; i < x[0].size(); ++i) differ += x[0][i] != x[1][i] || v[0][i] != v[1][i];
+  EXPECT_EQ(differ, 0u);
+  const std::vector<double> tri = test::read_dataset(dir / "out1/state/frame_00005.h5", "/objects/sheet/triangles");
+  ASSERT_EQ(tri.size(), size_t(3 * 2 * (res - 1) * (res - 1)));
+  const double h = 0.6 / (res - 1);
+  double worst = 0, mean = 0, lowest = 1e9;
+  for (size_t t = 0; t < tri.size(); t += 3)
+    for (int k = 0; k < 3; ++k) {
+      const int a = int(tri[t + size_t(k)]), b = int(tri[t + size_t((k + 1) % 3)]);
+      const int di = a / res - b / res, dj = a % res - b % res;
+      const double rest = h * std::sqrt(double(di * di + dj * dj));
+      double len2 = 0;
+      for (int c = 0; c < 3; ++c) len2 += (x[0][size_t(3 * a + c)] - x[0][size_t(3 * b + c)]) * (x[0][size_t(3 * a + c)] - x[0][size_t(3 * b + c)]);
+      const double strain = std::fabs(std::sqrt(len2) - rest) / rest;
+      worst = std::max(worst, strain);
+      mean += strain / double(tri.size());
+    }
+  for (size_t i = 2; i < x[0].size(); i += 3) lowest = std::min(lowest, x[0][i]);
+  std::printf("isometric bending drape: mean edge strain %.2e, max %.2e, lowest z %.3f m\n", mean, worst, lowest);
+  EXPECT_LT(worst, 0.05);  // stretch compliance 1e-6 m/N, 10 substeps
+  EXPECT_LT(mean, 0.01);
+  EXPECT_LT(lowest, 0.5);  // it fell onto the ball (top at z = 0.6)
+  fs::remove_all(dir);
+}
+
+// The memory estimate counts the isometric constraints' 4 rest values (dihedral: 2): the
+// estimates of the two models differ by what their allocations differ by, exactly.
+TEST(XpbdCloth, MemoryEstimateCountsTheIsometricBendingConstraints) {
+  size_t estimate[2] = {0, 0}, allocated[2] = {0, 0};
+  const int res = 15;
+  for (int iso = 0; iso < 2; ++iso) {
+    test::SceneWorld w(cloth_scene(res, 0.1, iso ? "isometric" : "dihedral"));
+    XpbdSolver& s = w.solver<XpbdSolver>("xpbd");
+    const int inner = (res - 1) * (3 * res - 1) - 4 * (res - 1);  // a bending constraint per edge but the boundary's
+    EXPECT_EQ(s.model().set(iso ? "isometric_bending" : "bending").size(), inner);
+    EXPECT_EQ(s.model().set(iso ? "bending" : "isometric_bending").size(), 0);
+    w.world->substep(1e-4);
+    const PlanMemory& est = w.world->memory_estimate();
+    ASSERT_EQ(est.solvers.size(), 1u);
+    estimate[iso] = est.solvers[0].estimate.bytes;
+    allocated[iso] = s.device_bytes();
+    const double ratio = double(estimate[iso]) / double(allocated[iso]);
+    std::printf("xpbd cloth, %s bending: estimated %zu B, allocated %zu B: ratio %.3f\n", iso ? "isometric" : "dihedral",
+                estimate[iso], allocated[iso], ratio);
+    EXPECT_GT(ratio, 0.75);
+    EXPECT_LT(ratio, 1.33);
+  }
+  EXPECT_EQ(allocated[1] - allocated[0], size_t((res - 1) * (3 * res - 5)) * 2 * sizeof(Real));
+  EXPECT_EQ(estimate[1] - estimate[0], allocated[1] - allocated[0]);
 }
 
 TEST(XpbdCloth, MeshFileBecomesClothWithItsEdgesAndBendingPairs) {

@@ -2,7 +2,9 @@
 // compliant distance constraint (alpha m g, whatever the iteration count and step; plain PBD's
 // depends on both, exactly as k = w / (w + alpha~) per iteration predicts), the period of a rigid
 // pendulum (complete elliptic integral), the dihedral bending gradient against finite
-// differences, the fused (gradient-free) XPBD steps of bending and distance against the generic update.
+// differences, the fused (gradient-free) XPBD steps of bending and distance against the generic
+// update, and the isometric bending matrix Q (Bergou et al. 2006): zero energy and gradient under
+// rigid motions of its flat rest stencil, the energy of a fold, its gradient by finite differences.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -224,7 +226,7 @@ std::pair<double, double> fused_step_error(const double* prm_of_theta(double, do
     const double scale = std::pow(10.0, -3 + 2 * (next() + 1));  // 1 mm .. 10 m
     Vec3<double> p[C::arity];
     for (int k = 0; k < C::arity; ++k) p[k] = vec3(scale * next(), scale * next(), (i % 3 == 0 ? 1e-3 : 1.0) * scale * next());
-    double prm[2];
+    double prm[4];
     prm_of_theta(i % 4 == 0 ? 0.0 : 3 * next(), prm);
     if (C::num_params == 1) prm[0] *= scale;  // a rest length
     double w[C::arity];
@@ -258,7 +260,19 @@ const double* rest_length(double theta, double* prm) {
   return prm;
 }
 
+// Q = k k^T of an irregular flat rest stencil whose shape depends on theta (for fused_step_error).
+const double* isometric_k(double theta, double* prm) {
+  Vec3<double> rest[4] = {vec3(0.3 + 0.1 * theta, 0.9, 0.0), vec3(0.7 - 0.1 * theta, -1.1, 0.0), vec3(0.0, 0.0, 0.0),
+                          vec3(1.0, 0.05, 0.0)};
+  bool ok = false;
+  xpbd::IsometricBending::coefficients<double>(rest, prm, ok);
+  return prm;
+}
+
 TEST(XpbdBending, FusedStepsAreTheGenericXpbdUpdateToRoundOff) {
+  const auto [iso_dl, iso_dx] = fused_step_error<xpbd::IsometricBending>(isometric_k);
+  EXPECT_LT(iso_dl, 1e-13);
+  EXPECT_LT(iso_dx, 1e-13);
   const auto [bend_dl, bend_dx] = fused_step_error<xpbd::DihedralBending>(cos_sin);
   EXPECT_LT(bend_dl, 1e-11);  // nearly flat wings (1e-3 thin) lose a few digits in both forms
   EXPECT_LT(bend_dx, 1e-11);
@@ -298,6 +312,120 @@ TEST(XpbdBending, CompliantBendingHoldsAFoldedPairAtRestAngle) {
   const std::vector<Vec3d> x = solver.positions();
   for (int k = 0; k < 4; ++k) p[k] = vec3(x[size_t(k)][0], x[size_t(k)][1], x[size_t(k)][2]);
   EXPECT_NEAR(xpbd::DihedralBending::angle<double>(p, nullptr, ok), theta0, 1e-6);
+}
+
+// An irregular flat stencil: wings A = p[0], B = p[1] on either side of the edge p[2] -> p[3].
+void flat_stencil(Vec3<double>* p) {
+  p[0] = vec3(0.35, 0.8, 0.0);
+  p[1] = vec3(0.7, -1.2, 0.0);
+  p[2] = vec3(0.0, 0.0, 0.0);
+  p[3] = vec3(1.1, 0.1, 0.0);
+}
+
+// Q_ij = k_i k_j; E = 1/2 sum_ij Q_ij x_i . x_j and grad_i E = sum_j Q_ij x_j (PBD's form).
+double q_energy(const double* k, const Vec3<double>* x, Vec3<double>* grad) {
+  double e = 0;
+  for (int i = 0; i < 4; ++i) {
+    grad[i] = vec3(0.0, 0.0, 0.0);
+    for (int j = 0; j < 4; ++j) {
+      e += 0.5 * k[i] * k[j] * dot(x[i], x[j]);
+      grad[i] = grad[i] + (k[i] * k[j]) * x[j];
+    }
+  }
+  return e;
+}
+
+TEST(XpbdIsometricBending, FlatRestStencilMovedRigidlyHasZeroEnergyAndGradient) {
+  Vec3<double> rest[4];
+  flat_stencil(rest);
+  double k[4];
+  bool ok = false;
+  xpbd::IsometricBending::coefficients<double>(rest, k, ok);
+  ASSERT_TRUE(ok);
+  double kmax = 0;
+  for (double v : k) kmax = std::max(kmax, std::fabs(v));
+  EXPECT_GT(kmax, 1.0);
+  EXPECT_NEAR(k[0] + k[1] + k[2] + k[3], 0, 1e-14 * kmax);  // rows of Q sum to zero: translations are free
+  // A rotation (about an oblique axis by 1.3 rad) and a translation.
+  const double ax[3] = {0.48, -0.6, 0.64}, c = std::cos(1.3), s = std::sin(1.3);
+  double R[3][3];
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      const int e = 3 - a - b;  // the third axis for a != b
+      const double skew = a == b ? 0.0 : ((a + 1) % 3 == b ? -1.0 : 1.0) * ax[e];
+      R[a][b] = (a == b ? c : 0.0) + (1 - c) * ax[a] * ax[b] + s * skew;
+    }
+  Vec3<double> moved[4], g[4], gq[4];
+  for (int i = 0; i < 4; ++i)
+    for (int a = 0; a < 3; ++a)
+      moved[i][a] = 2.5 * (a + 1) + R[a][0] * rest[i][0] + R[a][1] * rest[i][1] + R[a][2] * rest[i][2];
+  for (const Vec3<double>* x : {rest, moved}) {
+    const double e = q_energy(k, x, gq);
+    EXPECT_NEAR(e, 0, 1e-12 * kmax * kmax * 100);  // |x| ~ 10 m: the round-off of x^T Q x formed from x directly
+    const double C = xpbd::IsometricBending::evaluate<double>(x, k, g);
+    EXPECT_LT(C, 1e-12 * kmax * 10);
+    for (int i = 0; i < 4; ++i) EXPECT_LT(std::sqrt(dot(gq[i], gq[i])), 1e-12 * kmax * kmax * 10) << "particle " << i;
+  }
+}
+
+TEST(XpbdIsometricBending, FoldEnergyIsTheQuadraticFormOfTheFoldAngle) {
+  // Folding wing B about the edge by theta: C^2 = x^T Q x = 12 |e|^2 / (A0 + A1) sin^2(theta / 2)
+  // (v = |e| (dA + dB), dA, dB the unit perpendiculars from the wings to the edge).
+  Vec3<double> rest[4];
+  flat_stencil(rest);
+  double k[4];
+  bool ok = false;
+  xpbd::IsometricBending::coefficients<double>(rest, k, ok);
+  ASSERT_TRUE(ok);
+  const Vec3<double> e = rest[3] - rest[2];
+  const double le = std::sqrt(dot(e, e));
+  const Vec3<double> t = (1 / le) * e;
+  const Vec3<double> na = cross(e, rest[0] - rest[2]), nb = cross(e, rest[1] - rest[2]);
+  const double area = 0.5 * (std::sqrt(dot(na, na)) + std::sqrt(dot(nb, nb)));
+  double worst = 0;
+  for (double theta : {1e-3, 0.1, 0.5, 1.0, 2.0, 3.0}) {
+    // Rodrigues rotation of wing B about the edge's line.
+    const Vec3<double> r = rest[1] - rest[2];
+    const Vec3<double> rot = std::cos(theta) * r + std::sin(theta) * cross(t, r) + ((1 - std::cos(theta)) * dot(t, r)) * t;
+    Vec3<double> x[4] = {rest[0], rest[2] + rot, rest[2], rest[3]}, g[4], gq[4];
+    const double expected = 12 * le * le / area * std::sin(0.5 * theta) * std::sin(0.5 * theta);
+    const double C = xpbd::IsometricBending::evaluate<double>(x, k, g);
+    worst = std::max(worst, std::fabs(C * C - expected) / expected);
+    EXPECT_NEAR(2 * q_energy(k, x, gq), expected, 1e-10 * expected + 1e-14) << "theta " << theta;  // PBD form: absolute round-off
+  }
+  std::printf("isometric fold: worst relative error of C^2 against 12 |e|^2 / A sin^2(theta/2): %.2e\n", worst);
+  EXPECT_LT(worst, 1e-10);
+}
+
+TEST(XpbdIsometricBending, GradientMatchesFiniteDifferences) {
+  Vec3<double> rest[4];
+  flat_stencil(rest);
+  double k[4];
+  bool ok = false;
+  xpbd::IsometricBending::coefficients<double>(rest, k, ok);
+  ASSERT_TRUE(ok);
+  // A bent, stretched and moved stencil.
+  Vec3<double> p[4] = {vec3(0.4, 0.7, 0.3), vec3(0.6, -1.1, 0.45), vec3(0.05, -0.02, 0.0), vec3(1.0, 0.12, -0.1)};
+  Vec3<double> g[4], gq[4], dummy[4];
+  const double C = xpbd::IsometricBending::evaluate<double>(p, k, g);
+  q_energy(k, p, gq);
+  EXPECT_GT(C, 0.1);
+  const double eps = 1e-6;
+  double worst_c = 0, worst_e = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int a = 0; a < 3; ++a) {
+      Vec3<double> q[4] = {p[0], p[1], p[2], p[3]};
+      q[i][a] += eps;
+      const double cu = xpbd::IsometricBending::evaluate<double>(q, k, dummy), eu = q_energy(k, q, dummy);
+      q[i][a] -= 2 * eps;
+      const double cd = xpbd::IsometricBending::evaluate<double>(q, k, dummy), ed = q_energy(k, q, dummy);
+      worst_c = std::max(worst_c, std::fabs(g[i][a] - (cu - cd) / (2 * eps)));
+      worst_e = std::max(worst_e, std::fabs(gq[i][a] - (eu - ed) / (2 * eps)));
+    }
+  std::printf("isometric gradients against central differences: C %.2e, E = 1/2 x^T Q x %.2e\n", worst_c, worst_e);
+  EXPECT_LT(worst_c, 1e-6);
+  EXPECT_LT(worst_e, 1e-6);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[0][a] + g[1][a] + g[2][a] + g[3][a], 0, 1e-12);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include "kernels/xpbd/attachment.hpp"
 #include "kernels/xpbd/dihedral_bending.hpp"
+#include "kernels/xpbd/isometric_bending.hpp"
 #include "kernels/xpbd/distance.hpp"
 #include "kernels/xpbd/neo_hookean.hpp"
 #include "kernels/xpbd/tet_volume.hpp"
@@ -20,6 +21,7 @@ struct XpbdConstraintList {
 using XpbdConstraints = XpbdConstraintList<
     xpbd::Distance,         // stretch: triangle edges of cloth
     xpbd::DihedralBending,  // bending: two triangles sharing an edge
+    xpbd::IsometricBending, // bending: Bergou et al.'s quadratic model on the same stencil (cloth bending = "isometric")
     xpbd::Attachment,       // compliant pins
     xpbd::TetVolume,        // soft bodies: volume of a tetrahedron
     xpbd::NeoHookean>;      // soft bodies: stable Neo-Hookean (deviatoric + hydrostatic rows)

@@ -53,7 +53,7 @@ void parse_grid(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
 }
 
 void parse_soft_body(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
-  for (const char* k : {"stretch_compliance", "bending_compliance", "pin", "self_collision"})
+  for (const char* k : {"stretch_compliance", "bending_compliance", "bending", "pin", "self_collision"})
     if (t.has(k)) t.fail(k, "only allowed for kind = \"cloth\"");
   const std::string shape = t.required_string("shape");
   t.check(shape == "box" || shape == "mesh", "shape",
@@ -80,7 +80,7 @@ void parse_soft_body(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
 }
 
 void parse_fluid(const SceneTable& t, XpbdObjectSpec& x, ObjectSpec& o) {
-  for (const char* k : {"stretch_compliance", "bending_compliance", "pin", "self_collision", "youngs_modulus",
+  for (const char* k : {"stretch_compliance", "bending_compliance", "bending", "pin", "self_collision", "youngs_modulus",
                         "poisson_ratio", "file", "scale", "rotation", "thickness"})
     if (t.has(k)) t.fail(k, "not allowed for kind = \"fluid\" (a fluid block takes: center, size, resolution, density, xsph)");
   const std::string shape = t.required_string("shape");
@@ -133,6 +133,7 @@ Params parse_xpbd_object(const SceneTable& t, ObjectSpec& o, const KeyRegistry&)
     t.check(x.stretch_compliance >= 0, "stretch_compliance", "must be >= 0 m/N, got " + fmt_number(x.stretch_compliance));
     x.bending_compliance = t.number("bending_compliance", x.bending_compliance);
     t.check(x.bending_compliance >= 0, "bending_compliance", "must be >= 0 1/(N m), got " + fmt_number(x.bending_compliance));
+    if (auto b = t.choice("bending", {"dihedral", "isometric"})) x.isometric_bending = *b == 1;
     x.self_collision = t.boolean("self_collision").value_or(false);
     for (const SceneTable& p : t.tables("pin", "[[object.pin]]")) {
       p.allow_only({"point", "compliance"});
@@ -176,7 +177,7 @@ void register_xpbd_keys(KeyRegistry& keys) {
                   parse_xpbd_table});
   ObjectKeys o;
   o.solver = "xpbd";
-  o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "youngs_modulus",
+  o.own_keys = {"kind", "resolution", "density", "stretch_compliance", "bending_compliance", "bending", "youngs_modulus",
                 "poisson_ratio", "thickness", "self_collision", "xsph", "pin"};
   o.keys = {"name", "solver", "shape", "center", "size", "file", "scale", "rotation", "velocity", "color", "opacity"};
   o.keys.insert(o.keys.end(), o.own_keys.begin(), o.own_keys.end());

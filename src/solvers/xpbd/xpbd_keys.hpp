@@ -36,7 +36,8 @@ struct XpbdObjectSpec {
   double youngs_modulus = 1e5;  // soft bodies, Pa
   double poisson_ratio = 0.3;   // soft bodies, [0, 0.5]; 0.5: incompressible
   double stretch_compliance = 0;     // m/N (distance constraints on the triangle edges)
-  double bending_compliance = 1;     // rad^2/J = 1/(N m) (dihedral angle of two triangles sharing an edge)
+  double bending_compliance = 1;     // 1/(N m): rad^2/J (dihedral) or 1/J (isometric) per edge shared by two triangles
+  bool isometric_bending = false;    // bending = "isometric" (Bergou et al. 2006) instead of "dihedral"
   double thickness = 0.005;     // m, distance kept from walls and colliders (and, with self_collision, between particles)
   bool self_collision = false;  // cloth: particle-particle collisions within the cloth and with other such cloth
   double xsph = 0.01;           // fluid: XSPH viscosity coefficient

@@ -7,6 +7,7 @@
 #include "common/bytes.hpp"
 #include "kernels/xpbd/dihedral_bending.hpp"
 #include "kernels/xpbd/distance.hpp"
+#include "kernels/xpbd/isometric_bending.hpp"
 #include "kernels/xpbd/neo_hookean.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/xpbd/xpbd_keys.hpp"
@@ -24,7 +25,8 @@ double constraint_bytes(int rows = 1) {
 
 MemoryEstimate xpbd_memory_estimate(const Scene& scene, const Assets& assets, const std::vector<int>& objects) {
   const double R = sizeof(Real), I = sizeof(int);
-  const double distance = constraint_bytes<xpbd::Distance>(), bending = constraint_bytes<xpbd::DihedralBending>();
+  const double distance = constraint_bytes<xpbd::Distance>(), dihedral = constraint_bytes<xpbd::DihedralBending>(),
+               isometric = constraint_bytes<xpbd::IsometricBending>();
   const double tet = constraint_bytes<xpbd::NeoHookean>(2), triangle = 3 * I;
   double particles = 0, bytes = 0;
   bool self = false, fluid = false;
@@ -45,7 +47,7 @@ MemoryEstimate xpbd_memory_estimate(const Scene& scene, const Assets& assets, co
         faces = double(mesh->mesh.faces.size());
         edges = inner = 1.5 * faces;
       }
-      bytes += edges * distance + inner * bending + faces * triangle;
+      bytes += edges * distance + inner * (x.isometric_bending ? isometric : dihedral) + faces * triangle;
       self = self || x.self_collision;
     } else if (x.kind == "soft_body") {  // six tets per lattice cell, two triangles per boundary face
       bytes += 6 * (nx - 1) * (ny - 1) * (nz - 1) * tet +

@@ -162,6 +162,12 @@ int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, co
       p[k] = vec3<double>(q[0], q[1], q[2]);
     }
     bool ok = false;
+    if (prm.isometric_bending) {
+      double k[4];
+      xpbd::IsometricBending::coefficients<double>(p, k, ok);
+      if (ok) model.add_constraint("isometric_bending", ids, {k[0], k[1], k[2], k[3]}, prm.bending_compliance, obj);
+      continue;
+    }
     const double theta0 = xpbd::DihedralBending::angle<double>(p, nullptr, ok);
     if (!ok) continue;  // a degenerate pair of triangles has no angle to keep
     model.add_constraint("bending", ids, {std::cos(theta0), std::sin(theta0)}, prm.bending_compliance, obj);

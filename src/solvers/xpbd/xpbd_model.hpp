@@ -68,6 +68,7 @@ struct ClothParams {
   double density = 0.1;             // kg/m^2
   double stretch_compliance = 0;    // m/N
   double bending_compliance = 1;    // 1/(N m)
+  bool isometric_bending = false;   // Bergou et al.'s isometric bending instead of the dihedral angle
   double thickness = 0.005;         // m
   Vec3d velocity{0, 0, 0};          // m/s
   bool self_collision = false;      // particle-particle collisions at distance thickness
@@ -80,7 +81,8 @@ struct ClothParams {
 
 // Adds a cloth object: a particle per vertex (mass: density times a third of each adjacent
 // triangle's area), a distance constraint per edge, a dihedral bending constraint per edge shared
-// by two triangles (rest angle from the mesh), the pins (the nearest particle to each point:
+// by two triangles (rest angle from the mesh; or, with isometric_bending, an isometric_bending
+// constraint with Q from the mesh's rest shape), the pins (the nearest particle to each point:
 // kinematic at the point, or an attachment constraint). Returns the object's index.
 int add_cloth(XpbdModel& model, const std::string& name, const TriMesh& mesh, const ClothParams& params,
               const Vec3d& color, double opacity);

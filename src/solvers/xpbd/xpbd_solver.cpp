@@ -642,6 +642,7 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
     p.density = spec.density;
     p.stretch_compliance = spec.stretch_compliance;
     p.bending_compliance = spec.bending_compliance;
+    p.isometric_bending = spec.isometric_bending;
     p.thickness = spec.thickness;
     p.velocity = o.velocity;
     p.self_collision = spec.self_collision;
@@ -654,7 +655,7 @@ XpbdModel build_xpbd_model(const Scene& scene, const Assets& assets, const std::
 void register_xpbd_solver(SolverRegistry& registry) {
   SolverInfo info;
   info.name = "xpbd";
-  info.description = "XPBD cloth (distance, dihedral bending, pins) and Neo-Hookean tet soft bodies, small steps (SPEC 5.3)";
+  info.description = "XPBD cloth (distance, dihedral or isometric bending, pins) and Neo-Hookean tet soft bodies, small steps (SPEC 5.3)";
   info.effects = xpbd_effects;
   info.create = [](const Scene& scene, const Assets& assets, const std::vector<int>& objects) -> std::unique_ptr<Solver> {
     return std::make_unique<XpbdSolver>(scene, assets, build_xpbd_model(scene, assets, objects));
