@@ -94,7 +94,9 @@ struct IsometricBending {
                   w[3] * params[3] * params[3];
     if (!(den > T(0))) return false;
     const T c = kmath::sqrt(c2);
-    const T r = (-c - at * lam) / (den * c);
+    // r = dlambda / C. Without a multiplier yet (every first sweep of a substep) r = -1/den: the
+    // corrections then wait on one division only, not on the sqrt before it.
+    const T r = lam == T(0) ? T(-1) / den : (-c - at * lam) / (den * c);
     dl = r * c;
     for (int i = 0; i < arity; ++i) dx[i] = (w[i] * params[i] * r) * v;
     return true;
