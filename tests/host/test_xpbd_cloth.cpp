@@ -260,6 +260,25 @@ TEST(XpbdCloth, MemoryEstimateCountsTheIsometricBendingConstraints) {
   EXPECT_EQ(estimate[1] - estimate[0], allocated[1] - allocated[0]);
 }
 
+TEST(XpbdCloth, BendingModelKeyTakesDihedralOrIsometricForClothOnly) {
+  const std::string cloth = cloth_scene(5, 0.1, "bergou");
+  try {
+    parse_scene(cloth, "bending.toml");
+    ADD_FAILURE() << "bending = \"bergou\" parsed";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "object[0].bending");
+    EXPECT_NE(std::string(e.what()).find("isometric"), std::string::npos) << e.what();
+  }
+  const std::string soft = "[[object]]\nname = \"b\"\nsolver = \"xpbd\"\nkind = \"soft_body\"\nshape = \"box\"\n"
+                           "center = [0.5, 0.5, 0.5]\nsize = [0.1, 0.1, 0.1]\nresolution = [3, 3, 3]\nbending = \"isometric\"\n";
+  try {
+    parse_scene(soft, "bending.toml");
+    ADD_FAILURE() << "a soft body took bending";
+  } catch (const SceneError& e) {
+    EXPECT_EQ(e.key(), "object[0].bending");
+  }
+}
+
 TEST(XpbdCloth, MeshFileBecomesClothWithItsEdgesAndBendingPairs) {
   const std::string text = R"([simulation]
 duration = 0.1
